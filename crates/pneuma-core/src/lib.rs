@@ -1,0 +1,7 @@
+//! pneuma-core: the nonlinear model of two interconnected servo-pneumatic
+//! cylinders (shared MODEL.md), stiff and explicit Runge-Kutta-family
+//! integrators with dense output, and the step-response metrics of one run.
+//!
+//! Floor 1 of the workspace: no I/O beyond serde.
+
+pub mod ode;

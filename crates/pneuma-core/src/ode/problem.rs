@@ -1,0 +1,20 @@
+//! The interface between an integrator and the system it integrates.
+//!
+//! Integrators know nothing else about the model: a right-hand side, its
+//! analytic Jacobian, and (for non-autonomous systems) the time derivative.
+
+use nalgebra::{SMatrix, SVector};
+
+/// An initial-value problem y' = f(t, y) of fixed dimension `N`.
+pub trait OdeSystem<const N: usize> {
+    /// f(t, y).
+    fn rhs(&self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N>;
+
+    /// The Jacobian df/dy at (t, y).
+    fn jacobian(&self, t: f64, y: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+
+    /// df/dt at (t, y); zero for autonomous systems (the default).
+    fn time_derivative(&self, _t: f64, _y: &SVector<f64, N>) -> SVector<f64, N> {
+        SVector::zeros()
+    }
+}
