@@ -4,4 +4,8 @@
 //!
 //! Floor 1 of the workspace: no I/O beyond serde.
 
+pub mod model;
 pub mod ode;
+pub mod params;
+
+pub use params::Params;

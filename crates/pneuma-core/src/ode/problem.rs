@@ -17,4 +17,10 @@ pub trait OdeSystem<const N: usize> {
     fn time_derivative(&self, _t: f64, _y: &SVector<f64, N>) -> SVector<f64, N> {
         SVector::zeros()
     }
+
+    /// Whether `y` lies in the domain where the model is defined (positive
+    /// volumes, pressures...). A trial step that leaves it is rejected.
+    fn in_domain(&self, _y: &SVector<f64, N>) -> bool {
+        true
+    }
 }

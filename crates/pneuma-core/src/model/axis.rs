@@ -1,0 +1,155 @@
+//! One cylinder axis: P loop, valve, two chambers, friction and end stops,
+//! evaluated together with the partial derivatives the Jacobian needs.
+
+use super::chamber::{cap_side, rod_side};
+use super::control::proportional_voltage;
+use super::friction::friction;
+use super::valve::{chamber_flows, spool_opening};
+use crate::params::{Cylinder, EndStops, Gas};
+
+/// Everything about one axis that does not change during a run.
+#[derive(Debug, Clone)]
+pub struct AxisModel {
+    pub cyl: Cylinder,
+    pub reference: f64,
+    pub p_atm: f64,
+    pub kappa: f64,
+    pub r_t0: f64,
+    pub rho0: f64,
+    pub stop_stiffness: f64,
+    pub stop_damping: f64,
+    pub rod_atmosphere: bool,
+    pub seal_opposes_motion: bool,
+    /// Spool state present (R3 first-order lag).
+    pub lag: bool,
+}
+
+/// Local state of one axis: position, velocity, the two pressures and
+/// (with spool lag) the spool opening.
+#[derive(Debug, Clone, Copy)]
+pub struct AxisState {
+    pub x: f64,
+    pub v: f64,
+    pub p1: f64,
+    pub p2: f64,
+    pub xr: f64,
+}
+
+/// Rates of one axis and their partials with respect to the local state
+/// in the order [x, v, p1, p2, xr].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct AxisRates {
+    /// Net force on the piston except inertia (N).
+    pub force: f64,
+    pub dp1: f64,
+    pub dp2: f64,
+    /// Air drawn from the supply (kg/s).
+    pub air: f64,
+    /// Spool rate (1/s), zero without lag.
+    pub dxr: f64,
+    /// Coil voltage (V), reported in trajectories.
+    pub voltage: f64,
+    pub j_force: [f64; 5],
+    pub j_dp1: [f64; 5],
+    pub j_dp2: [f64; 5],
+    pub j_air: [f64; 5],
+    pub j_dxr: [f64; 5],
+}
+
+impl AxisModel {
+    pub fn new(cyl: &Cylinder, reference: f64, gas: &Gas, stops: &EndStops, rod_atmosphere: bool, seal_opposes_motion: bool) -> Self {
+        AxisModel {
+            cyl: cyl.clone(),
+            reference,
+            p_atm: gas.atmospheric_pressure,
+            kappa: gas.kappa,
+            r_t0: gas.gas_constant * gas.temperature,
+            rho0: gas.reference_density,
+            stop_stiffness: stops.stiffness,
+            stop_damping: stops.damping,
+            rod_atmosphere,
+            seal_opposes_motion,
+            lag: cyl.valve.time_constant > 0.0,
+        }
+    }
+
+    /// R7: one-sided contact force at x = 0 and x = l, and dF/dx, dF/dv.
+    #[inline]
+    fn end_stop(&self, x: f64, v: f64) -> (f64, f64, f64) {
+        let (k, c) = (self.stop_stiffness, self.stop_damping);
+        if x < 0.0 {
+            (-k * x - c * v, -k, -c)
+        } else if x > self.cyl.stroke {
+            (-k * (x - self.cyl.stroke) - c * v, -k, -c)
+        } else {
+            (0.0, 0.0, 0.0)
+        }
+    }
+
+    /// The commanded spool opening and d x_r / d x, with the voltage.
+    #[inline]
+    pub fn commanded_spool(&self, x: f64) -> (f64, f64, f64) {
+        let valve = &self.cyl.valve;
+        let (u, du_dx) = proportional_voltage(self.cyl.gain, self.reference, x, valve.max_voltage);
+        let (xr, dxr_du) = spool_opening(u, valve);
+        (xr, dxr_du * du_dx, u)
+    }
+
+    /// All rates of the axis at state `s`, with partial derivatives.
+    #[inline]
+    pub fn rates(&self, s: &AxisState) -> AxisRates {
+        let c = &self.cyl;
+        let (xr_cmd, dxr_cmd_dx, voltage) = self.commanded_spool(s.x);
+        // Static spool: x_r follows the command and depends on x.
+        let (xr, dxr_dx) = if self.lag { (s.xr, 0.0) } else { (xr_cmd, dxr_cmd_dx) };
+        let fl = chamber_flows(xr, s.p1, s.p2, c.supply_pressure, self.p_atm, self.rho0, &c.valve);
+        let cap = cap_side(self.kappa, self.r_t0, c.area_cap, c.dead_length, s.x, s.v, s.p1, fl.into_1, fl.d_into_1_d_p1);
+        let rod = rod_side(self.kappa, self.r_t0, c.area_rod, c.stroke, c.dead_length, s.x, s.v, s.p2, fl.out_of_2, fl.d_out_of_2_d_p2);
+        let fr = friction(s.v, s.p1, s.p2, &c.friction, self.seal_opposes_motion);
+        let (f_end, dfe_dx, dfe_dv) = self.end_stop(s.x, s.v);
+
+        let mut force = c.area_cap * s.p1 - c.area_rod * s.p2 - fr.force + f_end;
+        if self.rod_atmosphere {
+            force -= (c.area_cap - c.area_rod) * self.p_atm;
+        }
+        // Derivatives of the flows through x_r: via x (static) or the xr state (lag).
+        let (via_x, via_xr) = if self.lag { (0.0, 1.0) } else { (dxr_dx, 0.0) };
+        let (dxr, j_dxr) = if self.lag {
+            let tau = c.valve.time_constant;
+            ((xr_cmd - s.xr) / tau, [dxr_cmd_dx / tau, 0.0, 0.0, 0.0, -1.0 / tau])
+        } else {
+            (0.0, [0.0; 5])
+        };
+        AxisRates {
+            force,
+            dp1: cap.rate,
+            dp2: rod.rate,
+            air: fl.from_supply,
+            dxr,
+            voltage,
+            j_force: [dfe_dx, -fr.d_v + dfe_dv, c.area_cap - fr.d_p1, -c.area_rod - fr.d_p2, 0.0],
+            j_dp1: [
+                cap.d_x + cap.d_mdot * fl.d_into_1_d_xr * via_x,
+                cap.d_v,
+                cap.d_p,
+                0.0,
+                cap.d_mdot * fl.d_into_1_d_xr * via_xr,
+            ],
+            j_dp2: [
+                rod.d_x + rod.d_mdot * fl.d_out_of_2_d_xr * via_x,
+                rod.d_v,
+                0.0,
+                rod.d_p,
+                rod.d_mdot * fl.d_out_of_2_d_xr * via_xr,
+            ],
+            j_air: [
+                fl.d_supply_d_xr * via_x,
+                0.0,
+                fl.d_supply_d_p1,
+                fl.d_supply_d_p2,
+                fl.d_supply_d_xr * via_xr,
+            ],
+            j_dxr,
+        }
+    }
+}

@@ -1,0 +1,204 @@
+//! The two-cylinder model of MODEL.md as an [`OdeSystem`].
+//!
+//! State (MODEL.md section 2): `[x_a, v_a, P_a1, P_a2, x_b, v_b, P_b1, P_b2]`,
+//! then the air mass drawn from each supply (a quadrature, kg), then, in the
+//! 12-state form only, the two spool openings (R3 lag).
+
+mod axis;
+mod chamber;
+mod control;
+mod friction;
+mod valve;
+
+pub use axis::{AxisModel, AxisRates, AxisState};
+pub use chamber::{cap_side, rod_side};
+pub use control::{proportional_voltage, split_reference};
+pub use friction::{friction, FrictionForce};
+pub use valve::{chamber_flows, flow_function, signed_flow, spool_opening, ChamberFlows, Flow};
+
+use crate::ode::OdeSystem;
+use crate::params::Params;
+use nalgebra::{SMatrix, SVector};
+
+/// Index of each state in the vector.
+pub mod idx {
+    pub const X_A: usize = 0;
+    pub const V_A: usize = 1;
+    pub const P_A1: usize = 2;
+    pub const P_A2: usize = 3;
+    pub const X_B: usize = 4;
+    pub const V_B: usize = 5;
+    pub const P_B1: usize = 6;
+    pub const P_B2: usize = 7;
+    pub const AIR_A: usize = 8;
+    pub const AIR_B: usize = 9;
+    pub const XR_A: usize = 10;
+    pub const XR_B: usize = 11;
+}
+
+/// States without spool lag: 8 mechanical/pneumatic + 2 air quadratures.
+pub const N_STATIC: usize = 10;
+/// States with spool lag: two spool openings more.
+pub const N_LAG: usize = 12;
+
+/// The assembled model. `N` is 10 (static spool) or 12 (spool lag).
+#[derive(Debug, Clone)]
+pub struct PneumaticModel<const N: usize> {
+    pub a: AxisModel,
+    pub b: AxisModel,
+    /// Paper eqs. 5-6 inertia of axis A: M_L + m_a + M_b + m_b (kg).
+    mass_paper_a: f64,
+    /// Paper eq. 6 and coupled: M_L + m_b (kg).
+    mass_b: f64,
+    /// Coupled: m_a + M_b (kg).
+    mass_a_coupled: f64,
+    coupled: bool,
+}
+
+impl<const N: usize> PneumaticModel<N> {
+    /// Builds the model; `N` must be 12 when a valve has a spool lag.
+    pub fn new(p: &Params) -> Self {
+        assert!(N == N_STATIC || N == N_LAG, "PneumaticModel has 10 or 12 states");
+        let opts = p.resolved_options();
+        let (ra, rb) = split_reference(p.setpoint.target, p.setpoint.split);
+        let mk = |cyl, r| AxisModel::new(cyl, r, &p.gas, &p.end_stops, opts.rod_atmosphere, opts.seal_opposes_motion);
+        let mut a = mk(&p.cylinder_a, ra);
+        let mut b = mk(&p.cylinder_b, rb);
+        if N == N_STATIC {
+            a.lag = false;
+            b.lag = false;
+        }
+        let (ma, mb) = (p.cylinder_a.piston_mass, p.cylinder_b.piston_mass);
+        PneumaticModel {
+            a,
+            b,
+            mass_paper_a: p.load_mass + ma + p.barrel_mass_b + mb,
+            mass_b: p.load_mass + mb,
+            mass_a_coupled: ma + p.barrel_mass_b,
+            coupled: opts.coupled,
+        }
+    }
+
+    /// Default initial condition: both pistons retracted and at rest, all
+    /// chambers at atmospheric pressure, no air drawn, spools closed.
+    pub fn initial_state(&self) -> SVector<f64, N> {
+        let mut y = SVector::zeros();
+        for i in [idx::P_A1, idx::P_A2, idx::P_B1, idx::P_B2] {
+            y[i] = self.a.p_atm;
+        }
+        y
+    }
+
+    fn axis_states(y: &SVector<f64, N>) -> (AxisState, AxisState) {
+        let xr = |i: usize| if N > i { y[i] } else { 0.0 };
+        (
+            AxisState { x: y[idx::X_A], v: y[idx::V_A], p1: y[idx::P_A1], p2: y[idx::P_A2], xr: xr(idx::XR_A) },
+            AxisState { x: y[idx::X_B], v: y[idx::V_B], p1: y[idx::P_B1], p2: y[idx::P_B2], xr: xr(idx::XR_B) },
+        )
+    }
+
+    /// The rates of both axes at `y` (for reports: forces, voltages).
+    pub fn axis_rates(&self, y: &SVector<f64, N>) -> (AxisRates, AxisRates) {
+        let (sa, sb) = Self::axis_states(y);
+        (self.a.rates(&sa), self.b.rates(&sb))
+    }
+
+    /// Accelerations (a_a, a_b) from the axis forces (MODEL.md section 7).
+    #[inline]
+    fn accelerations(&self, fa: f64, fb: f64) -> (f64, f64) {
+        if self.coupled {
+            let aa = (fa - fb) / self.mass_a_coupled;
+            (aa, fb / self.mass_b - aa)
+        } else {
+            (fa / self.mass_paper_a, fb / self.mass_b)
+        }
+    }
+}
+
+/// Column of each local axis variable [x, v, p1, p2, xr] in the full state.
+const COLS_A: [usize; 5] = [idx::X_A, idx::V_A, idx::P_A1, idx::P_A2, idx::XR_A];
+const COLS_B: [usize; 5] = [idx::X_B, idx::V_B, idx::P_B1, idx::P_B2, idx::XR_B];
+
+impl<const N: usize> OdeSystem<N> for PneumaticModel<N> {
+    fn rhs(&self, _t: f64, y: &SVector<f64, N>) -> SVector<f64, N> {
+        let (ra, rb) = self.axis_rates(y);
+        let (aa, ab) = self.accelerations(ra.force, rb.force);
+        let mut d = SVector::zeros();
+        d[idx::X_A] = y[idx::V_A];
+        d[idx::V_A] = aa;
+        d[idx::P_A1] = ra.dp1;
+        d[idx::P_A2] = ra.dp2;
+        d[idx::X_B] = y[idx::V_B];
+        d[idx::V_B] = ab;
+        d[idx::P_B1] = rb.dp1;
+        d[idx::P_B2] = rb.dp2;
+        d[idx::AIR_A] = ra.air;
+        d[idx::AIR_B] = rb.air;
+        if N == N_LAG {
+            d[idx::XR_A] = ra.dxr;
+            d[idx::XR_B] = rb.dxr;
+        }
+        d
+    }
+
+    fn jacobian(&self, _t: f64, y: &SVector<f64, N>) -> SMatrix<f64, N, N> {
+        let (ra, rb) = self.axis_rates(y);
+        let mut j = SMatrix::<f64, N, N>::zeros();
+        let n_local = if N == N_LAG { 5 } else { 4 };
+        j[(idx::X_A, idx::V_A)] = 1.0;
+        j[(idx::X_B, idx::V_B)] = 1.0;
+        for (r, cols, rows) in [
+            (&ra, COLS_A, [idx::P_A1, idx::P_A2, idx::AIR_A, idx::XR_A]),
+            (&rb, COLS_B, [idx::P_B1, idx::P_B2, idx::AIR_B, idx::XR_B]),
+        ] {
+            for k in 0..n_local {
+                j[(rows[0], cols[k])] = r.j_dp1[k];
+                j[(rows[1], cols[k])] = r.j_dp2[k];
+                j[(rows[2], cols[k])] = r.j_air[k];
+                if N == N_LAG {
+                    j[(rows[3], cols[k])] = r.j_dxr[k];
+                }
+            }
+        }
+        // Accelerations are linear in the two forces.
+        let (daa_dfa, daa_dfb, dab_dfa, dab_dfb) = if self.coupled {
+            let ia = 1.0 / self.mass_a_coupled;
+            (ia, -ia, -ia, 1.0 / self.mass_b + ia)
+        } else {
+            (1.0 / self.mass_paper_a, 0.0, 0.0, 1.0 / self.mass_b)
+        };
+        for k in 0..n_local {
+            j[(idx::V_A, COLS_A[k])] += daa_dfa * ra.j_force[k];
+            j[(idx::V_A, COLS_B[k])] += daa_dfb * rb.j_force[k];
+            j[(idx::V_B, COLS_A[k])] += dab_dfa * ra.j_force[k];
+            j[(idx::V_B, COLS_B[k])] += dab_dfb * rb.j_force[k];
+        }
+        j
+    }
+
+    /// Volumes and pressures must stay positive (a run leaving this domain
+    /// stops with a reason rather than producing NaN).
+    fn in_domain(&self, y: &SVector<f64, N>) -> bool {
+        let ok = |ax: &AxisModel, x: f64, p1: f64, p2: f64| {
+            let c = &ax.cyl;
+            x > -c.dead_length && x < c.stroke + c.dead_length && p1 > 0.0 && p2 > 0.0
+        };
+        ok(&self.a, y[idx::X_A], y[idx::P_A1], y[idx::P_A2]) && ok(&self.b, y[idx::X_B], y[idx::P_B1], y[idx::P_B2])
+    }
+}
+
+/// Per-component absolute tolerances scaled from the position tolerance:
+/// velocities in m/s alike, pressures 1e5 times (Pa), air masses 1e-3 times
+/// (kg), spool openings alike (-).
+pub fn absolute_tolerances<const N: usize>(atol_position: f64) -> SVector<f64, N> {
+    let mut a = SVector::<f64, N>::repeat(atol_position);
+    for i in [idx::P_A1, idx::P_A2, idx::P_B1, idx::P_B2] {
+        a[i] = atol_position * 1e5;
+    }
+    a[idx::AIR_A] = atol_position * 1e-3;
+    a[idx::AIR_B] = atol_position * 1e-3;
+    a
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,115 @@
+//! The analytic Jacobian against central finite differences at random
+//! states, for every option combination and both state sizes.
+
+use super::*;
+use crate::params::{Params, Profile};
+
+/// A small deterministic generator (SplitMix64) so the test needs no crate.
+struct SplitMix(u64);
+impl SplitMix {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+}
+
+fn random_state<const N: usize>(rng: &mut SplitMix, p: &Params) -> SVector<f64, N> {
+    let mut y = SVector::<f64, N>::zeros();
+    for (c, base) in [(&p.cylinder_a, 0), (&p.cylinder_b, 4)] {
+        // Include the end-stop regions slightly outside [0, l].
+        y[base] = rng.range(-0.005, c.stroke + 0.005);
+        // Velocities both near zero (tanh region) and large.
+        y[base + 1] = if rng.uniform() < 0.5 { rng.range(-5e-4, 5e-4) } else { rng.range(-0.5, 0.5) };
+        y[base + 2] = rng.range(0.5e5, 8e5);
+        y[base + 3] = rng.range(0.5e5, 8e5);
+    }
+    if N == N_LAG {
+        y[idx::XR_A] = rng.range(-1.0, 1.0);
+        y[idx::XR_B] = rng.range(-1.0, 1.0);
+    }
+    y
+}
+
+fn check_jacobian<const N: usize>(p: &Params, seed: u64) {
+    let m = PneumaticModel::<N>::new(p);
+    let mut rng = SplitMix(seed);
+    let mut checked = 0;
+    for _ in 0..200 {
+        let y = random_state::<N>(&mut rng, p);
+        let j = m.jacobian(0.0, &y);
+        for col in 0..N {
+            // Step relative to the variable's scale.
+            let h = 1e-7 * y[col].abs().max(if col % 4 == 2 || col % 4 == 3 { 1e3 } else { 1e-3 });
+            let (mut yp, mut ym) = (y, y);
+            yp[col] += h;
+            ym[col] -= h;
+            let (fp, f0, fm) = (m.rhs(0.0, &yp), m.rhs(0.0, &y), m.rhs(0.0, &ym));
+            let fd = (fp - fm) / (2.0 * h);
+            for row in 0..N {
+                let a = j[(row, col)];
+                let scale = a.abs().max(fd[row].abs());
+                // Kinks (end-stop contact, voltage clamp, spool sign, flow
+                // reversal) make FD meaningless when straddled: skip those.
+                let roundoff = 1e2 * f64::EPSILON * f0[row].abs().max(fp[row].abs()) / h;
+                let straddles = (fp[row] - 2.0 * f0[row] + fm[row]).abs() > 1e-3 * (fd[row] * h).abs() + roundoff * h;
+                if straddles {
+                    continue;
+                }
+                checked += 1;
+                // Central differences at h ~ 1e-7 relative: truncation stays
+                // below 1e-5 relative; round-off is bounded by `roundoff`.
+                assert!(
+                    (a - fd[row]).abs() <= 1e-5 * scale + roundoff,
+                    "d f[{row}] / d y[{col}]: analytic {a:e}, finite difference {:e}, y = {y:?}",
+                    fd[row]
+                );
+            }
+        }
+    }
+    assert!(checked > 200 * N * 3, "too few entries checked: {checked}");
+}
+
+#[test]
+fn jacobian_matches_finite_differences_paper() {
+    check_jacobian::<N_STATIC>(&Params::default(), 1);
+}
+
+#[test]
+fn jacobian_matches_finite_differences_physical() {
+    let p = Params {
+        profile: Profile::Physical,
+        ..Params::default()
+    };
+    check_jacobian::<N_STATIC>(&p, 2);
+}
+
+#[test]
+fn jacobian_matches_finite_differences_with_spool_lag_and_dead_band() {
+    let mut p = Params {
+        profile: Profile::Physical,
+        ..Params::default()
+    };
+    p.cylinder_a.valve.time_constant = 5e-3;
+    p.cylinder_b.valve.time_constant = 2e-3;
+    p.cylinder_a.valve.dead_band = 0.5;
+    p.cylinder_a.friction.stribeck_exponent = 2.0;
+    check_jacobian::<N_LAG>(&p, 3);
+}
+
+#[test]
+fn rest_state_is_an_equilibrium_without_command() {
+    // Only with the rod annulus at atmosphere: in the paper profile the
+    // net (A1 - A2) P_atm pushes out and friction has to hold it.
+    let mut p = Params::default();
+    p.setpoint.target = 0.0;
+    p.options.rod_atmosphere = Some(true);
+    let m = PneumaticModel::<N_STATIC>::new(&p);
+    let d = m.rhs(0.0, &m.initial_state());
+    assert!(d.norm() < 1e-9, "{d:?}");
+}
