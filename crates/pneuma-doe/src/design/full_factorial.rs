@@ -1,0 +1,106 @@
+//! Full factorial designs with mixed level counts.
+//!
+//! Run order is lexicographic with the **last factor varying fastest** (and
+//! the first slowest), like an odometer: for level counts `[2, 3]` the runs
+//! are `(1,1) (1,2) (1,3) (2,1) (2,2) (2,3)`. This is the same order as the
+//! L4/L9 basic columns and as `itertools::product`.
+
+use super::{Design, DesignError};
+
+/// Largest number of runs [`full_factorial`] will build.
+pub const MAX_FULL_FACTORIAL_RUNS: usize = 10_000_000;
+
+/// All combinations of the factors' levels (1-based), last factor fastest.
+///
+/// Errors if there are no factors, a factor has 0 levels, or the product of
+/// the level counts exceeds [`MAX_FULL_FACTORIAL_RUNS`].
+pub fn full_factorial(level_counts: &[usize]) -> Result<Design, DesignError> {
+    if level_counts.is_empty() {
+        return Err(DesignError::EmptyDesign {
+            runs: 0,
+            factors: 0,
+        });
+    }
+    if let Some((j, &l)) = level_counts.iter().enumerate().find(|(_, &l)| l == 0) {
+        return Err(DesignError::BadLevelCount {
+            factor: j + 1,
+            levels: l,
+        });
+    }
+    let too_many = || DesignError::TooManyRuns {
+        level_counts: level_counts.to_vec(),
+        limit: MAX_FULL_FACTORIAL_RUNS,
+    };
+    let runs = level_counts
+        .iter()
+        .try_fold(1usize, |acc, &l| acc.checked_mul(l))
+        .ok_or_else(too_many)?;
+    if runs > MAX_FULL_FACTORIAL_RUNS {
+        return Err(too_many());
+    }
+    let k = level_counts.len();
+    let mut levels = Vec::with_capacity(runs * k);
+    let mut current = vec![1usize; k];
+    for _ in 0..runs {
+        levels.extend_from_slice(&current);
+        // Odometer increment, last digit fastest.
+        for j in (0..k).rev() {
+            if current[j] < level_counts[j] {
+                current[j] += 1;
+                break;
+            }
+            current[j] = 1;
+        }
+    }
+    let dims: Vec<String> = level_counts.iter().map(usize::to_string).collect();
+    Ok(Design::from_trusted_parts(
+        format!("full factorial {}", dims.join("x")),
+        levels,
+        level_counts.to_vec(),
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_and_order() {
+        let d = full_factorial(&[2, 3]).unwrap();
+        assert_eq!(d.n_runs(), 6);
+        assert_eq!(
+            d.to_rows(),
+            [[1, 1], [1, 2], [1, 3], [2, 1], [2, 2], [2, 3]]
+        );
+        let d = full_factorial(&[3, 2, 4, 5]).unwrap();
+        assert_eq!(d.n_runs(), 120);
+        assert_eq!(d.level_counts(), [3, 2, 4, 5]);
+        assert!(d.is_balanced() && d.is_orthogonal());
+        let mut rows = d.to_rows();
+        rows.dedup();
+        assert_eq!(rows.len(), 120);
+        assert_eq!(d.run(1).unwrap(), [1, 1, 1, 2]);
+        assert_eq!(d.run(119).unwrap(), [3, 2, 4, 5]);
+        assert_eq!(full_factorial(&[1]).unwrap().n_runs(), 1);
+    }
+
+    #[test]
+    fn rejects_bad_input() {
+        assert!(matches!(
+            full_factorial(&[]),
+            Err(DesignError::EmptyDesign { .. })
+        ));
+        assert!(matches!(
+            full_factorial(&[3, 0]),
+            Err(DesignError::BadLevelCount { factor: 2, .. })
+        ));
+        assert!(matches!(
+            full_factorial(&[10; 8]),
+            Err(DesignError::TooManyRuns { .. })
+        ));
+        assert!(matches!(
+            full_factorial(&[usize::MAX, 2]),
+            Err(DesignError::TooManyRuns { .. })
+        ));
+    }
+}

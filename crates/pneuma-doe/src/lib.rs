@@ -1,0 +1,10 @@
+//! Designs of experiments and Taguchi-style statistics for pneuma.
+//!
+//! * [`design`]: orthogonal arrays, full factorials, Latin hypercubes and
+//!   user designs read from CSV, all as a [`design::Design`] level matrix.
+//! * [`analysis`]: S/N ratios, response tables, additive-model prediction and
+//!   ANOVA (regression and categorical). Pure functions on numbers; nothing
+//!   here runs a simulation.
+
+pub mod analysis;
+pub mod design;
