@@ -1,6 +1,28 @@
 //! Integrators for y' = f(t, y) over fixed-size nalgebra vectors.
 //! Nothing in here names a pneumatic quantity.
+//!
+//! - [`Method::Rodas4`]: stiff, L-stable Rosenbrock method of order 4(3)
+//!   with third-order dense output (one LU per step, analytic Jacobian).
+//! - [`Method::Dopri5`]: explicit Dormand-Prince 5(4) with fourth-order
+//!   dense output, for non-stiff problems.
+//!
+//! [`integrate`] runs an adaptive integration and hands every accepted
+//! step's interpolant ([`DenseStep`]) to an observer; [`Solver`] exposes
+//! the same thing one step at a time. The step loop allocates nothing.
 
+pub mod control;
+mod dense;
+mod dopri5;
 mod problem;
+mod rosenbrock;
+mod solver;
+pub mod tableau;
 
+#[cfg(test)]
+mod tests;
+
+pub use dense::{DenseStep, DENSE_TERMS};
+pub use dopri5::{dopri5_step, Dopri5Step};
 pub use problem::OdeSystem;
+pub use rosenbrock::{rodas4_step, rosenbrock_step, RosenbrockStep};
+pub use solver::{integrate, Method, Solver, SolverError, SolverOptions, Stats};

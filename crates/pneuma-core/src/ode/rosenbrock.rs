@@ -1,0 +1,137 @@
+//! One step of a (linearly implicit) Rosenbrock method, Rodas4 by default.
+//!
+//! A Rosenbrock method replaces the Newton iterations of an implicit
+//! Runge-Kutta method by one linear solve per stage with the exact Jacobian:
+//! one LU decomposition of W = I/(γh) − J per step, then six
+//! back-substitutions. This makes it robust on very stiff problems (it is
+//! L-stable) at the cost of requiring an accurate Jacobian.
+
+use nalgebra::{Const, DimMin, SMatrix, SVector};
+
+use super::dense::{DenseStep, DENSE_TERMS};
+use super::problem::OdeSystem;
+use super::tableau::{RosenbrockTableau, RODAS4};
+
+/// The outcome of one Rosenbrock trial step.
+#[derive(Clone, Copy, Debug)]
+pub struct RosenbrockStep<const N: usize> {
+    /// Propagated solution at t + h.
+    pub y1: SVector<f64, N>,
+    /// Local error estimate (solution minus embedded solution).
+    pub err: SVector<f64, N>,
+    /// Interpolant over [t, t + h].
+    pub dense: DenseStep<N>,
+    /// Right-hand-side evaluations spent (f at t is supplied by the caller).
+    pub rhs_evals: usize,
+}
+
+/// One Rodas4 step of size `h` from (t, y) without any step-size logic.
+///
+/// `f0` = f(t, y), `jac` = ∂f/∂y(t, y) and `ft` = ∂f/∂t(t, y) are supplied
+/// by the caller so that they can be reused when a step is retried with a
+/// smaller h. Returns `None` if W = I/(γh) − J is singular.
+#[inline]
+pub fn rodas4_step<const N: usize, S: OdeSystem<N>>(
+    system: &S,
+    t: f64,
+    y: &SVector<f64, N>,
+    f0: &SVector<f64, N>,
+    jac: &SMatrix<f64, N, N>,
+    ft: &SVector<f64, N>,
+    h: f64,
+) -> Option<RosenbrockStep<N>>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    rosenbrock_step(&RODAS4, system, t, y, f0, jac, ft, h)
+}
+
+/// One step of the Rosenbrock method `tab` (transformed form, see
+/// [`RosenbrockTableau`]); see [`rodas4_step`] for the arguments.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn rosenbrock_step<const N: usize, const S: usize, Sys: OdeSystem<N>>(
+    tab: &RosenbrockTableau<S>,
+    system: &Sys,
+    t: f64,
+    y: &SVector<f64, N>,
+    f0: &SVector<f64, N>,
+    jac: &SMatrix<f64, N, N>,
+    ft: &SVector<f64, N>,
+    h: f64,
+) -> Option<RosenbrockStep<N>>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    // W = I/(γh) − J, factorised once for all stages (on the stack).
+    let mut w = -jac;
+    let diag = 1.0 / (tab.gamma * h);
+    for i in 0..N {
+        w[(i, i)] += diag;
+    }
+    let lu = w.lu();
+    if !lu.is_invertible() {
+        return None;
+    }
+    let inv_h = 1.0 / h;
+    let has_ft = ft.iter().any(|&v| v != 0.0);
+    let mut u = [SVector::<f64, N>::zeros(); S];
+    let mut rhs_evals = 0;
+    for i in 0..S {
+        let mut rhs = if i == 0 {
+            *f0
+        } else {
+            let mut yi = *y;
+            for (j, uj) in u.iter().enumerate().take(i) {
+                let a = tab.a[i][j];
+                if a != 0.0 {
+                    yi.axpy(a, uj, 1.0);
+                }
+            }
+            rhs_evals += 1;
+            system.rhs(t + tab.nodes[i] * h, &yi)
+        };
+        for (j, uj) in u.iter().enumerate().take(i) {
+            let c = tab.c[i][j];
+            if c != 0.0 {
+                rhs.axpy(c * inv_h, uj, 1.0);
+            }
+        }
+        if has_ft && tab.gamma_sum[i] != 0.0 {
+            rhs.axpy(tab.gamma_sum[i] * h, ft, 1.0);
+        }
+        lu.solve_mut(&mut rhs);
+        u[i] = rhs;
+    }
+    let mut y1 = *y;
+    let mut err = SVector::<f64, N>::zeros();
+    let mut q2 = SVector::<f64, N>::zeros();
+    let mut q3 = SVector::<f64, N>::zeros();
+    for (i, ui) in u.iter().enumerate() {
+        if tab.m[i] != 0.0 {
+            y1.axpy(tab.m[i], ui, 1.0);
+        }
+        if tab.e[i] != 0.0 {
+            err.axpy(tab.e[i], ui, 1.0);
+        }
+        if tab.dense[0][i] != 0.0 {
+            q2.axpy(tab.dense[0][i], ui, 1.0);
+        }
+        if tab.dense[1][i] != 0.0 {
+            q3.axpy(tab.dense[1][i], ui, 1.0);
+        }
+    }
+    // (1−θ) y0 + θ (y1 + (1−θ)(q2 + θ q3)) in monomials:
+    // y0 + θ (y1 − y0 + q2) + θ² (q3 − q2) − θ³ q3.
+    let mut coeffs = [SVector::<f64, N>::zeros(); DENSE_TERMS];
+    coeffs[0] = *y;
+    coeffs[1] = y1 - y + q2;
+    coeffs[2] = q3 - q2;
+    coeffs[3] = -q3;
+    Some(RosenbrockStep {
+        y1,
+        err,
+        dense: DenseStep::new(t, t + h, coeffs, y1),
+        rhs_evals,
+    })
+}

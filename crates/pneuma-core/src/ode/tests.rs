@@ -1,0 +1,1 @@
+//! Integration tests of the solvers on problems with known solutions.
