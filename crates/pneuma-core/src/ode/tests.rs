@@ -1,1 +1,267 @@
-//! Integration tests of the solvers on problems with known solutions.
+//! Tests of the integrators on problems with known solutions: convergence
+//! orders with fixed steps, stiff reference problems of the Bari test set,
+//! adaptive accuracy and the error paths.
+
+use std::ops::ControlFlow;
+
+use nalgebra::{Const, DimMin, SMatrix, SVector};
+
+use super::*;
+
+type V<const N: usize> = SVector<f64, N>;
+type M<const N: usize> = SMatrix<f64, N, N>;
+
+/// Observed order log2(e(h)/e(h/2)) of successive errors at halved steps.
+fn orders(errors: &[f64]) -> Vec<f64> {
+    errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect()
+}
+
+/// "[1.23e-4, ...]" for diagnostics.
+fn sci(v: &[f64]) -> String {
+    let items: Vec<String> = v.iter().map(|x| format!("{x:.2e}")).collect();
+    format!("[{}]", items.join(", "))
+}
+
+/// Run an adaptive integration, collecting every accepted step.
+fn run<const N: usize, S: OdeSystem<N>>(
+    method: Method,
+    sys: &S,
+    y0: V<N>,
+    t_end: f64,
+    opts: &SolverOptions<N>,
+) -> (Result<Stats, SolverError>, Vec<DenseStep<N>>)
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    let mut steps = Vec::new();
+    let r = integrate(method, sys, 0.0, y0, t_end, opts, |s| {
+        steps.push(*s);
+        ControlFlow::Continue(())
+    });
+    (r, steps)
+}
+
+// ---------------------------------------------------------------------------
+// A non-stiff, non-autonomous, partly nonlinear problem with exact solution:
+// y1' = −2 y1 + y2 + 2 sin t,  y2' = y1 − 2 y2 + 2 (cos t − sin t),
+// y3' = −y3²;  y(0) = (2, 3, 1):
+// y1 = 2 e^−t + sin t, y2 = 2 e^−t + cos t, y3 = 1/(1 + t).
+// The explicit t-dependence exercises the γ_i h f_t terms of Rodas4.
+
+#[derive(Debug)]
+struct Analytic;
+
+impl Analytic {
+    fn exact(t: f64) -> V<3> {
+        let e = 2.0 * (-t).exp();
+        V::<3>::new(e + t.sin(), e + t.cos(), 1.0 / (1.0 + t))
+    }
+}
+
+impl OdeSystem<3> for Analytic {
+    fn rhs(&self, t: f64, y: &V<3>) -> V<3> {
+        V::<3>::new(
+            -2.0 * y[0] + y[1] + 2.0 * t.sin(),
+            y[0] - 2.0 * y[1] + 2.0 * (t.cos() - t.sin()),
+            -y[2] * y[2],
+        )
+    }
+    fn jacobian(&self, _t: f64, y: &V<3>) -> M<3> {
+        M::<3>::new(-2.0, 1.0, 0.0, 1.0, -2.0, 0.0, 0.0, 0.0, -2.0 * y[2])
+    }
+    fn time_derivative(&self, t: f64, _y: &V<3>) -> V<3> {
+        V::<3>::new(2.0 * t.cos(), -2.0 * (t.sin() + t.cos()), 0.0)
+    }
+}
+
+/// Fixed-step integration over [0, 2] with n steps: (max error at step
+/// ends, max error of the interpolant at 4 interior points per step).
+fn fixed_step_errors(method: Method, n: usize) -> (f64, f64) {
+    let sys = Analytic;
+    let h = 2.0 / n as f64;
+    let mut y = Analytic::exact(0.0);
+    let mut f = sys.rhs(0.0, &y);
+    let (mut e_end, mut e_dense) = (0.0f64, 0.0f64);
+    for k in 0..n {
+        let t = k as f64 * h;
+        let (y1, dense) = match method {
+            Method::Rodas4 => {
+                let s = rodas4_step(
+                    &sys,
+                    t,
+                    &y,
+                    &f,
+                    &sys.jacobian(t, &y),
+                    &sys.time_derivative(t, &y),
+                    h,
+                )
+                .expect("W is regular");
+                (s.y1, s.dense)
+            }
+            Method::Dopri5 => {
+                let s = dopri5_step(&sys, t, &y, &f, h);
+                (s.y1, s.dense)
+            }
+        };
+        for th in [0.2, 0.4, 0.6, 0.8] {
+            let tt = t + th * h;
+            e_dense = e_dense.max((dense.eval(tt) - Analytic::exact(tt)).amax());
+        }
+        y = y1;
+        f = sys.rhs(t + h, &y);
+        e_end = e_end.max((y - Analytic::exact(t + h)).amax());
+    }
+    (e_end, e_dense)
+}
+
+fn check_orders(method: Method, ns: &[usize], p: f64, p_dense: f64) {
+    let (ends, denses): (Vec<f64>, Vec<f64>) =
+        ns.iter().map(|&n| fixed_step_errors(method, n)).unzip();
+    let (o, od) = (orders(&ends), orders(&denses));
+    println!(
+        "{method}: errors {} orders {o:.2?}; dense errors {} orders {od:.2?}",
+        sci(&ends),
+        sci(&denses)
+    );
+    for &x in &o {
+        assert!(
+            (x - p).abs() < 0.3,
+            "{method}: observed order {x:.2}, expected {p}"
+        );
+    }
+    for &x in &od {
+        assert!(
+            (x - p_dense).abs() < 0.3,
+            "{method}: observed dense order {x:.2}, expected {p_dense}"
+        );
+    }
+}
+
+#[test]
+fn rodas4_converges_with_order_4() {
+    // Dense output of order 3 has local error O(h^4); together with the
+    // O(h^4) global error the interpolant's error is O(h^4) as well.
+    check_orders(Method::Rodas4, &[40, 80, 160, 320, 640], 4.0, 4.0);
+}
+
+#[test]
+fn dopri5_converges_with_order_5() {
+    // Dense output of order 4: local O(h^5), global error O(h^5).
+    check_orders(Method::Dopri5, &[20, 40, 80, 160], 5.0, 5.0);
+}
+
+#[test]
+fn dense_output_matches_step_end_points() {
+    let sys = Analytic;
+    let y0 = Analytic::exact(0.0);
+    let opts = SolverOptions::uniform(1e-6, 1e-8);
+    for method in [Method::Rodas4, Method::Dopri5] {
+        let (r, steps) = run(method, &sys, y0, 2.0, &opts);
+        r.unwrap();
+        let mut prev = y0;
+        for s in &steps {
+            assert_eq!(s.eval(s.t0()), prev, "{method}: θ=0 must give y0");
+            assert_eq!(s.eval(s.t1()), *s.y1());
+            let sum: V<3> = s.coefficients().iter().sum();
+            assert!(
+                (sum - s.y1()).amax() < 1e-14,
+                "{method}: θ=1 of the polynomial"
+            );
+            for i in 0..3 {
+                assert_eq!(s.eval_component(i, s.t0()), prev[i]);
+            }
+            if method == Method::Dopri5 {
+                // Shampine's interpolant is C¹: y'(t0) = f0, y'(t1) = f1.
+                let d0 = s.derivative(s.t0()) - sys.rhs(s.t0(), s.y0());
+                let d1 = s.derivative(s.t1()) - sys.rhs(s.t1(), s.y1());
+                assert!(d0.amax() < 1e-12 && d1.amax() < 1e-12, "{d0:?} {d1:?}");
+            }
+            prev = *s.y1();
+        }
+        let last = steps.last().unwrap();
+        assert_eq!(last.t1(), 2.0, "last step ends exactly at t_end");
+        for w in steps.windows(2) {
+            assert_eq!(w[0].t1(), w[1].t0(), "steps are contiguous");
+        }
+    }
+}
+
+#[test]
+fn adaptive_error_decreases_with_rtol() {
+    let sys = Analytic;
+    for method in [Method::Rodas4, Method::Dopri5] {
+        let mut errs = Vec::new();
+        let mut nsteps = Vec::new();
+        for rtol in [1e-3, 1e-5, 1e-7, 1e-9] {
+            let opts = SolverOptions::uniform(rtol, rtol * 1e-2);
+            let (r, steps) = run(method, &sys, Analytic::exact(0.0), 2.0, &opts);
+            let st = r.unwrap();
+            let e = (steps.last().unwrap().y1() - Analytic::exact(2.0)).amax();
+            errs.push(e);
+            nsteps.push(st.steps);
+        }
+        println!("{method}: errors {}, steps {nsteps:?}", sci(&errs));
+        for w in errs.windows(2) {
+            assert!(
+                w[1] < 0.3 * w[0],
+                "{method}: error must decrease with rtol: {}",
+                sci(&errs)
+            );
+        }
+        // Tolerance proportionality: the error stays within a modest factor of rtol.
+        assert!(errs[3] < 1e-7);
+    }
+}
+
+#[test]
+fn observer_break_stops_early_with_ok() {
+    let sys = Analytic;
+    let opts = SolverOptions::uniform(1e-6, 1e-8);
+    let mut n = 0;
+    let st = integrate(
+        Method::Rodas4,
+        &sys,
+        0.0,
+        Analytic::exact(0.0),
+        2.0,
+        &opts,
+        |_| {
+            n += 1;
+            if n == 3 {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        },
+    )
+    .unwrap();
+    assert_eq!((n, st.steps), (3, 3));
+}
+
+#[test]
+fn step_api_and_zero_length_interval() {
+    let sys = Analytic;
+    let opts = SolverOptions::uniform(1e-6, 1e-8);
+    let mut s = Solver::new(Method::Dopri5, &sys, 0.0, Analytic::exact(0.0), 1.0, &opts).unwrap();
+    let mut n = 0;
+    while let Some(step) = s.step().unwrap() {
+        assert!(step.t1() <= 1.0);
+        n += 1;
+    }
+    assert!(s.is_finished() && s.t() == 1.0 && n == s.stats().steps);
+    assert!(s.step().unwrap().is_none());
+    let st = integrate(
+        Method::Rodas4,
+        &sys,
+        1.0,
+        Analytic::exact(0.0),
+        1.0,
+        &opts,
+        |_| panic!("no step on an empty interval"),
+    )
+    .unwrap();
+    assert_eq!(st.steps, 0);
+    let bad = SolverOptions::uniform(1e-6, 0.0);
+    let e = Solver::new(Method::Rodas4, &sys, 0.0, Analytic::exact(0.0), 1.0, &bad).unwrap_err();
+    assert!(matches!(e, SolverError::InvalidInput { .. }), "{e}");
+}
