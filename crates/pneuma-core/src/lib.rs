@@ -4,8 +4,15 @@
 //!
 //! Floor 1 of the workspace: no I/O beyond serde.
 
+pub mod config;
+pub mod metrics;
 pub mod model;
 pub mod ode;
 pub mod params;
+pub mod simulate;
+mod validate;
 
-pub use params::Params;
+pub use config::ConfigError;
+pub use metrics::Metrics;
+pub use params::{Params, Profile};
+pub use simulate::{simulate, simulate_sampled, Run, SimulationError, Trajectory};

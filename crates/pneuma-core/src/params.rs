@@ -4,6 +4,7 @@
 //! readings of MODEL.md, so an empty config is the paper's mid-level design.
 //! Every quantity is SI; every pressure is absolute (Pa).
 
+use crate::ode::Method;
 use serde::{Deserialize, Serialize};
 
 /// Atmospheric pressure (Pa), the default reference of the gauge readings.
@@ -221,17 +222,6 @@ impl Default for Gas {
     }
 }
 
-/// Integrator choice.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum MethodChoice {
-    /// Rosenbrock 4(3), L-stable: the default for this stiff system.
-    #[default]
-    Rodas4,
-    /// Dormand-Prince 5(4), explicit: for non-stiff variants only.
-    Dopri5,
-}
-
 /// Where the settling band is centred (MODEL.md section 9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
@@ -254,7 +244,8 @@ pub struct Simulation {
     /// Absolute tolerance on positions (m); velocities, pressures and air
     /// masses get theirs scaled from it (see `model::absolute_tolerances`).
     pub atol_position: f64,
-    pub method: MethodChoice,
+    /// Integrator: `rodas4` (default; stiff) or `dopri5` (explicit).
+    pub method: Method,
     /// Settling band eps as a fraction of the step size (-).
     pub settling_band: f64,
     pub band_centre: BandCentre,
@@ -270,7 +261,7 @@ impl Default for Simulation {
             t_end: 5.0,
             rtol: 1e-6,
             atol_position: 1e-9,
-            method: MethodChoice::Rodas4,
+            method: Method::Rodas4,
             settling_band: 0.02,
             band_centre: BandCentre::Final,
             max_steps: 200_000,

@@ -1,0 +1,117 @@
+//! `pneuma simulate`: one run, its metrics, and optionally its trajectory.
+
+use crate::cli::Failure;
+use anyhow::Context;
+use pneuma_core::{config, simulate_sampled, ConfigError, Params, Profile, Run, SimulationError};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct SimulateArgs {
+    /// TOML parameter file; keys not given keep the paper's defaults.
+    pub config: Option<PathBuf>,
+    /// Modelling profile (overrides the config's `profile`).
+    #[arg(long)]
+    pub profile: Option<Profile>,
+    /// Write the sampled trajectory as CSV.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Sampling interval of --out and --plot (s).
+    #[arg(long, default_value_t = 0.001)]
+    pub dt: f64,
+    /// Print the metrics as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Write an SVG of x, x_a, x_b, the setpoint and the settling band.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+/// Loads the parameters of a config file (or the defaults) with a profile.
+pub fn load_params(
+    path: Option<&PathBuf>,
+    profile: Option<Profile>,
+) -> Result<Params, ConfigError> {
+    let mut params = match path {
+        Some(p) => config::params_from_file(p)?,
+        None => Params::default(),
+    };
+    if let Some(profile) = profile {
+        params.profile = profile;
+    }
+    Ok(params)
+}
+
+pub fn run(args: SimulateArgs) -> Result<(), Failure> {
+    let params =
+        load_params(args.config.as_ref(), args.profile).map_err(|e| Failure::Input(e.into()))?;
+    let (run, trajectory) = simulate_sampled(&params, args.dt).map_err(|e| match e {
+        SimulationError::Config(c) => Failure::Input(c.into()),
+        other => Failure::Run(other.into()),
+    })?;
+    if let Some(path) = &args.out {
+        write_csv(path, &trajectory).with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(path) = &args.plot {
+        crate::plot::step_response(path, &params, &run, &trajectory)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&metrics_json(&run))?);
+    } else {
+        print_table(&run);
+    }
+    Ok(())
+}
+
+/// The metrics and solver counters as one flat JSON object.
+pub fn metrics_json(run: &Run) -> serde_json::Value {
+    let mut v = serde_json::to_value(&run.metrics).unwrap_or_default();
+    if let (Some(obj), Ok(serde_json::Value::Object(stats))) =
+        (v.as_object_mut(), serde_json::to_value(run.stats))
+    {
+        obj.extend(stats);
+    }
+    v
+}
+
+fn write_csv(path: &PathBuf, tr: &pneuma_core::Trajectory) -> anyhow::Result<()> {
+    let mut w = csv::Writer::from_path(path)?;
+    w.write_record(pneuma_core::Trajectory::COLUMNS)?;
+    let cols = tr.columns();
+    for i in 0..tr.t.len() {
+        w.write_record(cols.iter().map(|c| format!("{:?}", c[i])))?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+fn print_table(run: &Run) {
+    let m = &run.metrics;
+    let opt = |v: Option<f64>, unit: &str| v.map_or("-".to_string(), |x| format!("{x:.6} {unit}"));
+    println!("settling time       {}", opt(m.settling_time, "s"));
+    println!("settled             {}", m.settled);
+    println!(
+        "moved (x, a, b)     {}, {}, {}",
+        m.moved, m.moved_a, m.moved_b
+    );
+    println!("overshoot           {}", opt(m.overshoot_pct, "%"));
+    println!("rise time 10-90 %   {}", opt(m.rise_time, "s"));
+    println!(
+        "final position      {:.6} m (a {:.6}, b {:.6})",
+        m.y_final, m.y_final_a, m.y_final_b
+    );
+    println!("steady-state error  {:.3e} m", m.steady_state_error);
+    println!(
+        "peak pressures      a1 {:.0}, a2 {:.0}, b1 {:.0}, b2 {:.0} Pa",
+        m.peak_p_a1, m.peak_p_a2, m.peak_p_b1, m.peak_p_b2
+    );
+    println!(
+        "air consumed        a {:.4e} kg, b {:.4e} kg",
+        m.air_kg_a, m.air_kg_b
+    );
+    let s = &run.stats;
+    println!(
+        "solver              {} steps, {} rejected, {} rhs, {} jacobians, {} LU",
+        s.steps, s.rejected, s.rhs_evals, s.jacobian_evals, s.lu_decompositions
+    );
+}

@@ -1,0 +1,183 @@
+//! One call from parameters to a step response: validate, integrate, measure.
+
+use crate::config::ConfigError;
+use crate::metrics::{self, MetricSpec, Metrics};
+use crate::model::{self, idx, split_reference, PneumaticModel, N_LAG, N_STATIC};
+use crate::ode::{integrate, DenseStep, SolverError, SolverOptions, Stats};
+use crate::params::Params;
+use nalgebra::{Const, DimMin};
+use serde::Serialize;
+use std::ops::ControlFlow;
+use std::time::{Duration, Instant};
+
+/// Why a run produced no metrics.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimulationError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error("solver failed: {0}")]
+    Solver(#[from] SolverError),
+    /// The run's wall-clock budget (`simulation.max_wall_time`) ran out.
+    #[error("wall-clock budget of {limit} s exceeded at t = {t:.6} s")]
+    WallClockBudget { t: f64, limit: f64 },
+}
+
+/// Result of one run: the metrics and what the integrator did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Run {
+    pub metrics: Metrics,
+    pub stats: Stats,
+}
+
+/// A trajectory sampled on a uniform grid from the dense output.
+/// SI units; pressures absolute; voltages in V.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Trajectory {
+    pub t: Vec<f64>,
+    pub x: Vec<f64>,
+    pub x_a: Vec<f64>,
+    pub x_b: Vec<f64>,
+    pub v_a: Vec<f64>,
+    pub v_b: Vec<f64>,
+    pub p_a1: Vec<f64>,
+    pub p_a2: Vec<f64>,
+    pub p_b1: Vec<f64>,
+    pub p_b2: Vec<f64>,
+    pub u_a: Vec<f64>,
+    pub u_b: Vec<f64>,
+}
+
+impl Trajectory {
+    /// Column names in CSV order.
+    pub const COLUMNS: [&'static str; 12] = [
+        "t", "x", "x_a", "x_b", "v_a", "v_b", "p_a1", "p_a2", "p_b1", "p_b2", "u_a", "u_b",
+    ];
+
+    /// The columns in `COLUMNS` order.
+    pub fn columns(&self) -> [&[f64]; 12] {
+        [
+            &self.t, &self.x, &self.x_a, &self.x_b, &self.v_a, &self.v_b, &self.p_a1, &self.p_a2,
+            &self.p_b1, &self.p_b2, &self.u_a, &self.u_b,
+        ]
+    }
+}
+
+/// Simulates one design and returns its metrics.
+pub fn simulate(params: &Params) -> Result<Run, SimulationError> {
+    run(params, None).map(|(r, _)| r)
+}
+
+/// Simulates one design and also samples the trajectory every `dt` seconds
+/// from t = 0 to t_end inclusive.
+pub fn simulate_sampled(params: &Params, dt: f64) -> Result<(Run, Trajectory), SimulationError> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(ConfigError::invalid(
+            "dt",
+            dt.to_string(),
+            "must be a positive number of seconds",
+        )
+        .into());
+    }
+    run(params, Some(dt)).map(|(r, t)| (r, t.unwrap_or_default()))
+}
+
+fn run(params: &Params, dt: Option<f64>) -> Result<(Run, Option<Trajectory>), SimulationError> {
+    params.validate()?;
+    if params.has_spool_lag() {
+        run_n::<N_LAG>(params, dt)
+    } else {
+        run_n::<N_STATIC>(params, dt)
+    }
+}
+
+fn run_n<const N: usize>(
+    p: &Params,
+    dt: Option<f64>,
+) -> Result<(Run, Option<Trajectory>), SimulationError>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    let sim = &p.simulation;
+    let system = PneumaticModel::<N>::new(p);
+    let options = SolverOptions::new(sim.rtol, model::absolute_tolerances::<N>(sim.atol_position))
+        .with_max_steps(sim.max_steps);
+    let started = Instant::now();
+    let budget = (sim.max_wall_time > 0.0).then(|| Duration::from_secs_f64(sim.max_wall_time));
+    let mut steps: Vec<DenseStep<N>> = Vec::with_capacity(1024);
+    let mut out_of_time = None;
+    let stats = integrate(
+        sim.method,
+        &system,
+        0.0,
+        system.initial_state(),
+        sim.t_end,
+        &options,
+        |s| {
+            steps.push(s.clone());
+            match budget {
+                Some(b) if started.elapsed() > b => {
+                    out_of_time = Some(s.t1());
+                    ControlFlow::Break(())
+                }
+                _ => ControlFlow::Continue(()),
+            }
+        },
+    )?;
+    if let Some(t) = out_of_time {
+        return Err(SimulationError::WallClockBudget {
+            t,
+            limit: sim.max_wall_time,
+        });
+    }
+    let (target_a, target_b) = split_reference(p.setpoint.target, p.setpoint.split);
+    let spec = MetricSpec {
+        target: p.setpoint.target,
+        target_a,
+        target_b,
+        band: sim.settling_band,
+        band_centre: sim.band_centre,
+        t_end: sim.t_end,
+    };
+    let metrics = metrics::compute(&steps, &spec).ok_or(SolverError::InvalidInput {
+        reason: "the integration produced no step".into(),
+    })?;
+    let trajectory = dt.map(|dt| sample(&system, &steps, dt, sim.t_end));
+    Ok((Run { metrics, stats }, trajectory))
+}
+
+/// Samples the dense output at k dt, k = 0, 1, ..., and at t_end.
+fn sample<const N: usize>(
+    system: &PneumaticModel<N>,
+    steps: &[DenseStep<N>],
+    dt: f64,
+    t_end: f64,
+) -> Trajectory {
+    let n = (t_end / dt * (1.0 + 1e-12)).floor() as usize;
+    let mut times: Vec<f64> = (0..=n).map(|k| (k as f64 * dt).min(t_end)).collect();
+    if times.last().is_some_and(|&t| t_end - t > 1e-9 * dt) {
+        times.push(t_end);
+    }
+    let mut tr = Trajectory::default();
+    let mut i = 0;
+    for &t in &times {
+        while i + 1 < steps.len() && steps[i].t1() < t {
+            i += 1;
+        }
+        let y = steps[i].eval(t);
+        let (ra, rb) = system.axis_rates(&y);
+        tr.t.push(t);
+        tr.x.push(y[idx::X_A] + y[idx::X_B]);
+        tr.x_a.push(y[idx::X_A]);
+        tr.x_b.push(y[idx::X_B]);
+        tr.v_a.push(y[idx::V_A]);
+        tr.v_b.push(y[idx::V_B]);
+        tr.p_a1.push(y[idx::P_A1]);
+        tr.p_a2.push(y[idx::P_A2]);
+        tr.p_b1.push(y[idx::P_B1]);
+        tr.p_b2.push(y[idx::P_B2]);
+        tr.u_a.push(ra.voltage);
+        tr.u_b.push(rb.voltage);
+    }
+    tr
+}
