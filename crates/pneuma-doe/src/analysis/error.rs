@@ -1,0 +1,86 @@
+//! Errors raised by the statistics.
+
+use thiserror::Error;
+
+use super::SnType;
+
+/// Why a statistic could not be computed. Indices in messages are 1-based.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum AnalysisError {
+    /// No values were given.
+    #[error("no values given for {what}")]
+    Empty { what: String },
+
+    /// A value is NaN or infinite.
+    #[error("value {index} of {what} is not finite ({value})")]
+    NonFinite {
+        what: String,
+        index: usize,
+        value: f64,
+    },
+
+    /// Fewer observations than the statistic needs.
+    #[error("{what} needs at least {needed} observations, got {found}")]
+    TooFewObservations {
+        what: String,
+        needed: usize,
+        found: usize,
+    },
+
+    /// The argument of a logarithm is zero or negative.
+    #[error("S/N {sn_type}: the argument of log10 is {argument}, not positive")]
+    NonPositiveLogArgument { sn_type: SnType, argument: f64 },
+
+    /// Larger-is-better S/N needs every value non-zero (it uses `1/y^2`).
+    #[error("S/N {sn_type}: value {index} is 0, but 1/y^2 is needed")]
+    ZeroValue { sn_type: SnType, index: usize },
+
+    /// The sample variance is 0, so `ybar^2 / s^2` has no value.
+    #[error("S/N {sn_type}: the replicates have zero variance")]
+    ZeroVariance { sn_type: SnType },
+
+    /// Two inputs that must have the same length do not.
+    #[error("{what}: expected {expected} values, got {found}")]
+    LengthMismatch {
+        what: String,
+        expected: usize,
+        found: usize,
+    },
+
+    /// An S/N type name was not recognised.
+    #[error("unknown S/N type {name:?}; expected one of: {}", known.join(", "))]
+    UnknownSnType { name: String, known: Vec<String> },
+
+    /// A factor name is not one of the table's factors.
+    #[error("unknown factor {name:?}")]
+    UnknownFactor { name: String },
+
+    /// A level is outside the factor's levels, or no run has that level.
+    #[error("factor {factor:?} has no data at level {level}")]
+    NoDataAtLevel { factor: String, level: usize },
+
+    /// A model term is a linear combination of earlier terms (or there are
+    /// fewer runs than coefficients).
+    #[error("model term {term:?} is collinear with the terms before it; it cannot be estimated")]
+    RankDeficient { term: String },
+
+    /// More factors were asked to be pooled than can be.
+    #[error("cannot pool {requested} factors: the model has {available}")]
+    PoolTooMany { requested: usize, available: usize },
+}
+
+/// Checks that `values` is non-empty and all finite.
+pub(crate) fn check_finite(values: &[f64], what: &str) -> Result<(), AnalysisError> {
+    if values.is_empty() {
+        return Err(AnalysisError::Empty { what: what.into() });
+    }
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(i) => Err(AnalysisError::NonFinite {
+            what: what.into(),
+            index: i + 1,
+            value: values[i],
+        }),
+        None => Ok(()),
+    }
+}
