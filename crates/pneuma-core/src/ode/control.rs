@@ -64,6 +64,7 @@ fn scaled_norm<const N: usize>(
 ///
 /// Returns the step size and the number of right-hand-side evaluations used
 /// (one).
+#[allow(clippy::too_many_arguments)]
 pub fn initial_step<const N: usize, S: OdeSystem<N>>(
     system: &S,
     t0: f64,

@@ -19,6 +19,10 @@ mod solver;
 pub mod tableau;
 
 #[cfg(test)]
+mod failure_tests;
+#[cfg(test)]
+mod stiff_tests;
+#[cfg(test)]
 mod tests;
 
 pub use dense::{DenseStep, DENSE_TERMS};

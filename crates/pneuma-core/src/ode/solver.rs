@@ -130,7 +130,7 @@ impl<const N: usize> SolverOptions<N> {
                 self.atol[i]
             ));
         }
-        if !(self.h_max > 0.0) {
+        if self.h_max.is_nan() || self.h_max <= 0.0 {
             return bad(format!("h_max = {} must be > 0", self.h_max));
         }
         if let Some(h0) = self.h0 {
