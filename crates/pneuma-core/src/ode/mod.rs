@@ -13,6 +13,8 @@
 pub mod control;
 mod dense;
 mod dopri5;
+mod error;
+mod options;
 mod problem;
 mod rosenbrock;
 mod solver;
@@ -27,6 +29,8 @@ mod tests;
 
 pub use dense::{DenseStep, DENSE_TERMS};
 pub use dopri5::{dopri5_step, Dopri5Step};
+pub use error::SolverError;
+pub use options::{Method, SolverOptions, Stats};
 pub use problem::OdeSystem;
 pub use rosenbrock::{rodas4_step, rosenbrock_step, RosenbrockStep};
-pub use solver::{integrate, Method, Solver, SolverError, SolverOptions, Stats};
+pub use solver::{integrate, Solver};
