@@ -12,14 +12,16 @@ use pneuma_doe::analysis::{
 use pneuma_doe::design::{orthogonal, Design};
 use serde_json::Value;
 
-const GOLDEN: &str = include_str!(concat!(
+const GOLDEN: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../tests/data/golden/paper_l9.json"
-));
+);
 const FACTORS: [&str; 4] = ["P1", "P2", "P3", "P4"];
 
 fn golden() -> Value {
-    serde_json::from_str(GOLDEN).expect("golden file is valid JSON")
+    let text = std::fs::read_to_string(GOLDEN)
+        .unwrap_or_else(|e| panic!("cannot read golden file {GOLDEN}: {e}"));
+    serde_json::from_str(&text).expect("golden file is valid JSON")
 }
 
 /// `v[a][b]...` for a dotted path; panics naming the path if absent.
