@@ -18,6 +18,10 @@ pub struct Cli {
 pub enum Command {
     /// Simulate one design (the paper's level-2 design without a config).
     Simulate(crate::simulate::SimulateArgs),
+    /// Run a study (design of experiments) and analyse it.
+    Sweep(crate::sweep::SweepArgs),
+    /// Analyse responses measured elsewhere on an orthogonal array.
+    Analyze(crate::analyze::AnalyzeArgs),
 }
 
 /// An error of the user's input (exit 2) or of the run itself (exit 1).
@@ -35,6 +39,8 @@ impl<E: Into<anyhow::Error>> From<E> for Failure {
 pub fn run(cli: Cli) -> ExitCode {
     let result = match cli.command {
         Command::Simulate(args) => crate::simulate::run(args),
+        Command::Sweep(args) => crate::sweep::run(args),
+        Command::Analyze(args) => crate::analyze::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,8 +1,10 @@
 //! `pneuma`: simulate one design, sweep a study, analyze responses.
 
+mod analyze;
 mod cli;
 mod plot;
 mod simulate;
+mod sweep;
 
 use clap::Parser;
 

@@ -79,3 +79,112 @@ pub fn step_response(
     root.present()?;
     Ok(())
 }
+
+/// Mean S/N per level of each factor, side by side (the paper's Fig. 4).
+pub fn main_effects(path: &Path, result: &pneuma_doe::sweep::SweepResult) -> anyhow::Result<()> {
+    let Some(a) = &result.analysis else {
+        return Ok(());
+    };
+    let root =
+        SVGBackend::new(path, (300 * a.factors.len().max(1) as u32, 360)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let rows = &a.response_table_sn.factors;
+    let all: Vec<f64> = rows
+        .iter()
+        .flat_map(|f| f.level_means.iter().flatten().copied())
+        .collect();
+    let (lo, hi) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+            (l.min(v), h.max(v))
+        });
+    let pad = ((hi - lo) * 0.1).max(1e-3);
+    let panels = root.split_evenly((1, rows.len().max(1)));
+    for (panel, f) in panels.iter().zip(rows) {
+        let n = f.level_means.len();
+        let mut chart = ChartBuilder::on(panel)
+            .caption(&f.factor, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.5..n as f64 + 0.5, (lo - pad)..(hi + pad))?;
+        chart
+            .configure_mesh()
+            .x_desc("level")
+            .y_desc("mean S/N (dB)")
+            .x_labels(n)
+            .draw()?;
+        let pts: Vec<(f64, f64)> = f
+            .level_means
+            .iter()
+            .enumerate()
+            .filter_map(|(i, m)| m.map(|m| (i as f64 + 1.0, m)))
+            .collect();
+        chart.draw_series(LineSeries::new(pts.clone(), BLUE.stroke_width(2)))?;
+        chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 4, BLUE.filled())))?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// Every run's step response x(t) overlaid (first 50 runs, first noise
+/// condition).
+pub fn responses(path: &Path, study: &pneuma_doe::study::Study) -> anyhow::Result<()> {
+    let mut curves = Vec::new();
+    for spec in study.runs.iter().take(50) {
+        let Ok(p) = study.params(spec, 0) else {
+            continue;
+        };
+        let dt = p.simulation.t_end / 500.0;
+        if let Ok((_, tr)) = pneuma_core::simulate_sampled(&p, dt) {
+            curves.push((spec.run, tr));
+        }
+    }
+    let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let t_end = curves
+        .iter()
+        .filter_map(|(_, t)| t.t.last().copied())
+        .fold(0.0, f64::max)
+        .max(1e-9);
+    let y_max = curves
+        .iter()
+        .flat_map(|(_, t)| t.x.iter().copied())
+        .fold(0.0, f64::max)
+        * 1.1
+        + 1e-6;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("Step responses of {}", study.name()),
+            ("sans-serif", 22),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..t_end, 0.0..y_max)?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("x (m)")
+        .draw()?;
+    for (i, (run, tr)) in curves.iter().enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        chart
+            .draw_series(LineSeries::new(
+                tr.t.iter().copied().zip(tr.x.iter().copied()),
+                color.stroke_width(2),
+            ))?
+            .label(format!("run {run}"))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], color));
+    }
+    if curves.len() <= 12 {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()?;
+    }
+    root.present()?;
+    Ok(())
+}

@@ -27,7 +27,7 @@ pub struct MetricSpec {
 }
 
 /// Metrics of one step response. SI units; pressures absolute.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
     /// Settling time (s); None unless `settled`.
     pub settling_time: Option<f64>,

@@ -7,4 +7,11 @@
 //!   here runs a simulation.
 
 pub mod analysis;
+pub mod analyze;
 pub mod design;
+pub mod report;
+pub mod responses;
+pub mod runner;
+pub mod store;
+pub mod study;
+pub mod sweep;

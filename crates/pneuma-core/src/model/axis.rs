@@ -57,7 +57,14 @@ pub struct AxisRates {
 }
 
 impl AxisModel {
-    pub fn new(cyl: &Cylinder, reference: f64, gas: &Gas, stops: &EndStops, rod_atmosphere: bool, seal_opposes_motion: bool) -> Self {
+    pub fn new(
+        cyl: &Cylinder,
+        reference: f64,
+        gas: &Gas,
+        stops: &EndStops,
+        rod_atmosphere: bool,
+        seal_opposes_motion: bool,
+    ) -> Self {
         AxisModel {
             cyl: cyl.clone(),
             reference,
@@ -101,10 +108,43 @@ impl AxisModel {
         let c = &self.cyl;
         let (xr_cmd, dxr_cmd_dx, voltage) = self.commanded_spool(s.x);
         // Static spool: x_r follows the command and depends on x.
-        let (xr, dxr_dx) = if self.lag { (s.xr, 0.0) } else { (xr_cmd, dxr_cmd_dx) };
-        let fl = chamber_flows(xr, s.p1, s.p2, c.supply_pressure, self.p_atm, self.rho0, &c.valve);
-        let cap = cap_side(self.kappa, self.r_t0, c.area_cap, c.dead_length, s.x, s.v, s.p1, fl.into_1, fl.d_into_1_d_p1);
-        let rod = rod_side(self.kappa, self.r_t0, c.area_rod, c.stroke, c.dead_length, s.x, s.v, s.p2, fl.out_of_2, fl.d_out_of_2_d_p2);
+        let (xr, dxr_dx) = if self.lag {
+            (s.xr, 0.0)
+        } else {
+            (xr_cmd, dxr_cmd_dx)
+        };
+        let fl = chamber_flows(
+            xr,
+            s.p1,
+            s.p2,
+            c.supply_pressure,
+            self.p_atm,
+            self.rho0,
+            &c.valve,
+        );
+        let cap = cap_side(
+            self.kappa,
+            self.r_t0,
+            c.area_cap,
+            c.dead_length,
+            s.x,
+            s.v,
+            s.p1,
+            fl.into_1,
+            fl.d_into_1_d_p1,
+        );
+        let rod = rod_side(
+            self.kappa,
+            self.r_t0,
+            c.area_rod,
+            c.stroke,
+            c.dead_length,
+            s.x,
+            s.v,
+            s.p2,
+            fl.out_of_2,
+            fl.d_out_of_2_d_p2,
+        );
         let fr = friction(s.v, s.p1, s.p2, &c.friction, self.seal_opposes_motion);
         let (f_end, dfe_dx, dfe_dv) = self.end_stop(s.x, s.v);
 
@@ -116,7 +156,10 @@ impl AxisModel {
         let (via_x, via_xr) = if self.lag { (0.0, 1.0) } else { (dxr_dx, 0.0) };
         let (dxr, j_dxr) = if self.lag {
             let tau = c.valve.time_constant;
-            ((xr_cmd - s.xr) / tau, [dxr_cmd_dx / tau, 0.0, 0.0, 0.0, -1.0 / tau])
+            (
+                (xr_cmd - s.xr) / tau,
+                [dxr_cmd_dx / tau, 0.0, 0.0, 0.0, -1.0 / tau],
+            )
         } else {
             (0.0, [0.0; 5])
         };
@@ -127,7 +170,13 @@ impl AxisModel {
             air: fl.from_supply,
             dxr,
             voltage,
-            j_force: [dfe_dx, -fr.d_v + dfe_dv, c.area_cap - fr.d_p1, -c.area_rod - fr.d_p2, 0.0],
+            j_force: [
+                dfe_dx,
+                -fr.d_v + dfe_dv,
+                c.area_cap - fr.d_p1,
+                -c.area_rod - fr.d_p2,
+                0.0,
+            ],
             j_dp1: [
                 cap.d_x + cap.d_mdot * fl.d_into_1_d_xr * via_x,
                 cap.d_v,

@@ -19,7 +19,13 @@ pub struct FrictionForce {
 /// R5c: seal term k_p (P1 - P2) as printed, or k_p |P1 - P2| s(v) when
 /// `seal_opposes_motion`.
 #[inline]
-pub fn friction(v: f64, p1: f64, p2: f64, f: &Friction, seal_opposes_motion: bool) -> FrictionForce {
+pub fn friction(
+    v: f64,
+    p1: f64,
+    p2: f64,
+    f: &Friction,
+    seal_opposes_motion: bool,
+) -> FrictionForce {
     let s = (v / f.sign_velocity).tanh();
     let ds = (1.0 - s * s) / f.sign_velocity;
     let ratio = v.abs() / f.stribeck_velocity;
@@ -73,7 +79,11 @@ mod tests {
                 let fd = (friction(v + h, p1, p2, &f, seal).force
                     - friction(v - h, p1, p2, &f, seal).force)
                     / (2.0 * h);
-                assert!((a.d_v - fd).abs() <= 1e-5 * fd.abs(), "v={v} {} {fd}", a.d_v);
+                assert!(
+                    (a.d_v - fd).abs() <= 1e-5 * fd.abs(),
+                    "v={v} {} {fd}",
+                    a.d_v
+                );
                 let hp = 1.0;
                 let fp = (friction(v, p1 + hp, p2, &f, seal).force
                     - friction(v, p1 - hp, p2, &f, seal).force)
@@ -88,6 +98,10 @@ mod tests {
         // |F| approaches F_k + F_pr once |v| >> v_eps and v << v_s.
         let f = Friction::default();
         let a = friction(1e-3, 1e5, 1e5, &f, false);
-        assert!((a.force - (250.0 * 1e-3 + (100.0 + 200.0 * (-0.01f64).exp()) * (10.0f64).tanh())).abs() < 1e-9);
+        assert!(
+            (a.force - (250.0 * 1e-3 + (100.0 + 200.0 * (-0.01f64).exp()) * (10.0f64).tanh()))
+                .abs()
+                < 1e-9
+        );
     }
 }

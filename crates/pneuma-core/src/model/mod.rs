@@ -58,10 +58,22 @@ pub struct PneumaticModel<const N: usize> {
 impl<const N: usize> PneumaticModel<N> {
     /// Builds the model; `N` must be 12 when a valve has a spool lag.
     pub fn new(p: &Params) -> Self {
-        assert!(N == N_STATIC || N == N_LAG, "PneumaticModel has 10 or 12 states");
+        assert!(
+            N == N_STATIC || N == N_LAG,
+            "PneumaticModel has 10 or 12 states"
+        );
         let opts = p.resolved_options();
         let (ra, rb) = split_reference(p.setpoint.target, p.setpoint.split);
-        let mk = |cyl, r| AxisModel::new(cyl, r, &p.gas, &p.end_stops, opts.rod_atmosphere, opts.seal_opposes_motion);
+        let mk = |cyl, r| {
+            AxisModel::new(
+                cyl,
+                r,
+                &p.gas,
+                &p.end_stops,
+                opts.rod_atmosphere,
+                opts.seal_opposes_motion,
+            )
+        };
         let mut a = mk(&p.cylinder_a, ra);
         let mut b = mk(&p.cylinder_b, rb);
         if N == N_STATIC {
@@ -92,8 +104,20 @@ impl<const N: usize> PneumaticModel<N> {
     fn axis_states(y: &SVector<f64, N>) -> (AxisState, AxisState) {
         let xr = |i: usize| if N > i { y[i] } else { 0.0 };
         (
-            AxisState { x: y[idx::X_A], v: y[idx::V_A], p1: y[idx::P_A1], p2: y[idx::P_A2], xr: xr(idx::XR_A) },
-            AxisState { x: y[idx::X_B], v: y[idx::V_B], p1: y[idx::P_B1], p2: y[idx::P_B2], xr: xr(idx::XR_B) },
+            AxisState {
+                x: y[idx::X_A],
+                v: y[idx::V_A],
+                p1: y[idx::P_A1],
+                p2: y[idx::P_A2],
+                xr: xr(idx::XR_A),
+            },
+            AxisState {
+                x: y[idx::X_B],
+                v: y[idx::V_B],
+                p1: y[idx::P_B1],
+                p2: y[idx::P_B2],
+                xr: xr(idx::XR_B),
+            },
         )
     }
 
@@ -183,7 +207,8 @@ impl<const N: usize> OdeSystem<N> for PneumaticModel<N> {
             let c = &ax.cyl;
             x > -c.dead_length && x < c.stroke + c.dead_length && p1 > 0.0 && p2 > 0.0
         };
-        ok(&self.a, y[idx::X_A], y[idx::P_A1], y[idx::P_A2]) && ok(&self.b, y[idx::X_B], y[idx::P_B1], y[idx::P_B2])
+        ok(&self.a, y[idx::X_A], y[idx::P_A1], y[idx::P_A2])
+            && ok(&self.b, y[idx::X_B], y[idx::P_B1], y[idx::P_B2])
     }
 }
 

@@ -25,7 +25,11 @@ fn random_state<const N: usize>(rng: &mut SplitMix, p: &Params) -> SVector<f64, 
         // Include the end-stop regions slightly outside [0, l].
         y[base] = rng.range(-0.005, c.stroke + 0.005);
         // Velocities both near zero (tanh region) and large.
-        y[base + 1] = if rng.uniform() < 0.5 { rng.range(-5e-4, 5e-4) } else { rng.range(-0.5, 0.5) };
+        y[base + 1] = if rng.uniform() < 0.5 {
+            rng.range(-5e-4, 5e-4)
+        } else {
+            rng.range(-0.5, 0.5)
+        };
         y[base + 2] = rng.range(0.5e5, 8e5);
         y[base + 3] = rng.range(0.5e5, 8e5);
     }
@@ -45,7 +49,12 @@ fn check_jacobian<const N: usize>(p: &Params, seed: u64) {
         let j = m.jacobian(0.0, &y);
         for col in 0..N {
             // Step relative to the variable's scale.
-            let h = 1e-7 * y[col].abs().max(if col % 4 == 2 || col % 4 == 3 { 1e3 } else { 1e-3 });
+            let h = 1e-7
+                * y[col].abs().max(if col % 4 == 2 || col % 4 == 3 {
+                    1e3
+                } else {
+                    1e-3
+                });
             let (mut yp, mut ym) = (y, y);
             yp[col] += h;
             ym[col] -= h;
@@ -57,7 +66,8 @@ fn check_jacobian<const N: usize>(p: &Params, seed: u64) {
                 // Kinks (end-stop contact, voltage clamp, spool sign, flow
                 // reversal) make FD meaningless when straddled: skip those.
                 let roundoff = 1e2 * f64::EPSILON * f0[row].abs().max(fp[row].abs()) / h;
-                let straddles = (fp[row] - 2.0 * f0[row] + fm[row]).abs() > 1e-3 * (fd[row] * h).abs() + roundoff * h;
+                let straddles = (fp[row] - 2.0 * f0[row] + fm[row]).abs()
+                    > 1e-3 * (fd[row] * h).abs() + roundoff * h;
                 if straddles {
                     continue;
                 }

@@ -166,12 +166,7 @@ mod tests {
     fn signed_flow_derivatives_match_finite_differences() {
         let v = Valve::default();
         let c = v.c14 * 1.225;
-        for &(pi, pj) in &[
-            (7e5, 2e5),
-            (7e5, 5e5),
-            (3e5, 6.9e5),
-            (1.0132e5, 1.01325e5),
-        ] {
+        for &(pi, pj) in &[(7e5, 2e5), (7e5, 5e5), (3e5, 6.9e5), (1.0132e5, 1.01325e5)] {
             let f = signed_flow(c, pi, pj, v.critical_ratio, v.laminar_ratio);
             let h = 1e-3;
             let fi = (signed_flow(c, pi + h, pj, 0.28, 0.999).q
@@ -182,8 +177,16 @@ mod tests {
                 / (2.0 * h);
             // Central differences with h = 1e-3 Pa on ~1e5 Pa: round-off
             // ~eps q / h ~ 1e-15, far below 1e-6 of the slopes (~1e-8).
-            assert!((f.d_first - fi).abs() <= 1e-6 * fi.abs() + 1e-14, "{pi} {pj}: {} {fi}", f.d_first);
-            assert!((f.d_second - fj).abs() <= 1e-6 * fj.abs() + 1e-14, "{pi} {pj}: {} {fj}", f.d_second);
+            assert!(
+                (f.d_first - fi).abs() <= 1e-6 * fi.abs() + 1e-14,
+                "{pi} {pj}: {} {fi}",
+                f.d_first
+            );
+            assert!(
+                (f.d_second - fj).abs() <= 1e-6 * fj.abs() + 1e-14,
+                "{pi} {pj}: {} {fj}",
+                f.d_second
+            );
         }
     }
 

@@ -1,0 +1,405 @@
+//! report.md: the tables as a reader of the paper knows them (Table IV
+//! responses and S/N, Table V response table, Table VI ANOVA), with the
+//! published values beside ours when the study carries them.
+
+use crate::analysis::{AnovaRow, CategoricalAnova, RegressionAnova, ResponseTable};
+use crate::analyze::{analyze, Analysis};
+use crate::runner::metric_columns;
+use crate::study::Study;
+use crate::sweep::SweepResult;
+use std::fmt::Write;
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("-".into(), |x| format!("{x:.digits$}"))
+}
+
+fn response_table_md(
+    out: &mut String,
+    rt: &ResponseTable,
+    levels: usize,
+    reference: Option<&ResponseTable>,
+) {
+    let _ = write!(out, "| Level |");
+    for f in &rt.factors {
+        let _ = write!(out, " {} |", f.factor);
+    }
+    out.push('\n');
+    out.push_str(&"|---".repeat(rt.factors.len() + 1));
+    out.push_str("|\n");
+    for l in 0..levels {
+        let _ = write!(out, "| {} |", l + 1);
+        for (j, f) in rt.factors.iter().enumerate() {
+            let ours = opt(f.level_means.get(l).copied().flatten(), 5);
+            match reference
+                .and_then(|r| r.factors.get(j))
+                .and_then(|rf| rf.level_means.get(l).copied().flatten())
+            {
+                Some(p) => {
+                    let _ = write!(out, " {ours} ({p:.5}) |");
+                }
+                None => {
+                    let _ = write!(out, " {ours} |");
+                }
+            }
+        }
+        out.push('\n');
+    }
+    let _ = write!(out, "| Delta |");
+    for f in &rt.factors {
+        let _ = write!(out, " {:.5} |", f.delta);
+    }
+    let _ = write!(out, "\n| Rank |");
+    for f in &rt.factors {
+        let _ = write!(out, " {} |", f.rank);
+    }
+    let _ = write!(out, "\n| Best level |");
+    for f in &rt.factors {
+        let _ = write!(out, " {} |", f.best_level);
+    }
+    out.push_str("\n\n");
+}
+
+fn anova_rows_md(out: &mut String, rows: &[AnovaRow]) {
+    out.push_str("| Source | DF | SS | MS | F | P |\n|---|---|---|---|---|---|\n");
+    for r in rows {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {:.6} | {} | {} | {} |",
+            r.source,
+            r.df,
+            r.ss,
+            opt(r.ms, 6),
+            opt(r.f, 4),
+            opt(r.p, 4)
+        );
+    }
+    out.push('\n');
+}
+
+fn regression_md(out: &mut String, title: &str, reg: &RegressionAnova) {
+    let _ = writeln!(
+        out,
+        "**{title}** (sequential SS; one linear term per factor in its level index)\n"
+    );
+    anova_rows_md(out, &reg.sequential);
+    let _ = writeln!(
+        out,
+        "S = {}, R-sq = {} %, R-sq(adj) = {} %\n",
+        opt(reg.s, 5),
+        opt(reg.r_sq.map(|v| 100.0 * v), 2),
+        opt(reg.r_sq_adj.map(|v| 100.0 * v), 2)
+    );
+}
+
+fn categorical_md(out: &mut String, title: &str, cat: &CategoricalAnova) {
+    let _ = writeln!(out, "**{title}** (levels - 1 DF per factor)\n");
+    out.push_str("| Source | DF | SS | % contribution |\n|---|---|---|---|\n");
+    for r in &cat.unpooled {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {:.6} | {} |",
+            r.source,
+            r.df,
+            r.ss,
+            opt(r.pct_contribution, 2)
+        );
+    }
+    out.push('\n');
+    if let Some(p) = &cat.pooled {
+        let _ = writeln!(out, "Pooled into error: {}\n", p.pooled_factors.join(", "));
+        out.push_str("| Source | DF | SS | MS | F | P | % contribution (pure) |\n|---|---|---|---|---|---|---|\n");
+        for r in &p.rows {
+            let _ = writeln!(
+                out,
+                "| {} | {} | {:.6} | {} | {} | {} | {} |",
+                r.source,
+                r.df,
+                r.ss,
+                opt(r.ms, 6),
+                opt(r.f, 4),
+                opt(r.p, 4),
+                opt(r.pct_contribution_pure, 2)
+            );
+        }
+        out.push('\n');
+    }
+}
+
+/// Explains the differences from a published Table IV (MODEL.md section 10).
+fn differences(out: &mut String, study: &Study, result: &SweepResult) {
+    let cols = metric_columns();
+    let idx = |n: &str| cols.iter().position(|c| c == n);
+    let (Some(ia), Some(ib)) = (idx("moved_a"), idx("moved_b")) else {
+        return;
+    };
+    let stuck_b: Vec<usize> = result
+        .records
+        .iter()
+        .filter(|r| r.sims.iter().any(|s| s.metrics[ib] == Some(0.0)))
+        .map(|r| r.run)
+        .collect();
+    let stuck_a: Vec<usize> = result
+        .records
+        .iter()
+        .filter(|r| r.sims.iter().any(|s| s.metrics[ia] == Some(0.0)))
+        .map(|r| r.run)
+        .collect();
+    out.push_str("### Why our Table IV differs from the paper's\n\n");
+    out.push_str(
+        "The paper's Table IV cannot be reproduced from its Table I as printed (MODEL.md section 10). \
+With the supply pressures read as gauge (R6) and the friction of Table I (R5: break-away force \
+F_k + F_pr = 300 N, pressure term 3e-6 N/Pa), cylinder B on its 0.1 MPa supply produces at most \
+about A_b1 x 0.1 MPa (25 to 64 N) minus the rod-side force, far below 300 N: it never breaks away, \
+creeps by a fraction of a millimetre under the tanh-regularised friction, and the settling time \
+is that of cylinder A alone, which stops where friction holds it, short of or beyond its share of \
+the setpoint. The engine says so explicitly instead of hiding it:\n\n",
+    );
+    let list = |v: &[usize]| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.iter()
+                .map(|r| r.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    };
+    let _ = writeln!(
+        out,
+        "- runs where cylinder B did not move (`moved_b = false`): {}",
+        list(&stuck_b)
+    );
+    let _ = writeln!(
+        out,
+        "- runs where cylinder A did not move (`moved_a = false`): {}",
+        list(&stuck_a)
+    );
+    let _ = writeln!(
+        out,
+        "- runs without a settling time, {} ({}): {}\n",
+        match study.file.study.missing {
+            crate::study::MissingPolicy::Censor => "censored at t_end",
+            crate::study::MissingPolicy::Exclude => "excluded from the analysis",
+        },
+        "see `treated_runs` in analysis.json",
+        list(
+            &result
+                .treated_runs
+                .iter()
+                .map(|t| t.run)
+                .collect::<Vec<_>>()
+        )
+    );
+}
+
+/// The whole report.
+pub fn report(study: &Study, result: &SweepResult) -> String {
+    let mut out = String::new();
+    let f = &study.file;
+    let _ = writeln!(out, "# Study `{}`\n", study.name());
+    let _ = writeln!(
+        out,
+        "Design {} ({} runs x {} noise condition(s)); response `{}`; S/N {}; runs without a response are {}.\n",
+        result.design,
+        result.runs,
+        result.noise_conditions,
+        study.metrics.join(" + "),
+        f.response.sn.name(),
+        match f.study.missing {
+            crate::study::MissingPolicy::Censor => "censored at t_end",
+            crate::study::MissingPolicy::Exclude => "excluded",
+        }
+    );
+    let reference = f.reference.as_ref();
+    let ref_analysis: Option<Analysis> = match (reference, &study.design) {
+        (Some(r), Some(d)) => {
+            let names: Vec<&str> = f.factors.iter().map(|x| x.name.as_str()).collect();
+            let ys: Vec<Vec<f64>> = r.response.iter().map(|&y| vec![y]).collect();
+            analyze(d, &names, &ys, f.response.sn).ok()
+        }
+        _ => None,
+    };
+
+    out.push_str("## Responses and S/N ratios (Table IV)\n\n| Run |");
+    for fac in &f.factors {
+        let _ = write!(out, " {} |", fac.name);
+    }
+    out.push_str(" response | S/N | status |");
+    if let Some(r) = reference {
+        let _ = write!(out, " {} response | its S/N |", r.source);
+    }
+    out.push('\n');
+    out.push_str(&"|---".repeat(f.factors.len() + 4 + if reference.is_some() { 2 } else { 0 }));
+    out.push_str("|\n");
+    let sn_by_run: std::collections::BTreeMap<usize, f64> = result
+        .analysis
+        .as_ref()
+        .map(|a| {
+            a.runs_used
+                .iter()
+                .copied()
+                .zip(a.sn.iter().copied())
+                .collect()
+        })
+        .unwrap_or_default();
+    for (i, rec) in result.records.iter().enumerate() {
+        let spec = &study.runs[rec.run - 1];
+        let _ = write!(out, "| {} |", rec.run);
+        for l in &spec.levels {
+            let _ = write!(out, " {} |", l.map_or("-".into(), |l| l.to_string()));
+        }
+        let status: Vec<&str> = rec.sims.iter().map(|s| s.status.label()).collect();
+        let _ = write!(
+            out,
+            " {} | {} | {} |",
+            opt(result.run_responses[i], 4),
+            opt(sn_by_run.get(&rec.run).copied(), 5),
+            status.join(", ")
+        );
+        if let Some(r) = reference {
+            let p = r.response[i];
+            let _ = write!(
+                out,
+                " {p} | {} |",
+                opt(ref_analysis.as_ref().and_then(|a| a.sn.get(i).copied()), 5)
+            );
+        }
+        out.push('\n');
+    }
+    out.push('\n');
+    if reference.is_some() {
+        differences(&mut out, study, result);
+    }
+    if !result.ties.is_empty() {
+        let _ =
+            writeln!(
+            out,
+            "Ties: runs whose responses differ by less than the solver's accuracy ({:.1e}): {}\n",
+            result.tie_tolerance,
+            result.ties.iter().map(|g| format!("{g:?}")).collect::<Vec<_>>().join(", ")
+        );
+    }
+    let Some(a) = &result.analysis else {
+        out.push_str("No response table: the design is sampled (lhs), not levelled.\n");
+        return out;
+    };
+    let levels = study
+        .design
+        .as_ref()
+        .map_or(0, |d| d.level_counts().iter().copied().max().unwrap_or(0));
+    let bracket = if ref_analysis.is_some() {
+        " (in brackets: the same computed from the published responses)"
+    } else {
+        ""
+    };
+    let _ = writeln!(out, "## Mean S/N ratio per level (Table V){bracket}\n");
+    response_table_md(
+        &mut out,
+        &a.response_table_sn,
+        levels,
+        ref_analysis.as_ref().map(|r| &r.response_table_sn),
+    );
+    let _ = writeln!(out, "## Mean response per level{bracket}\n");
+    response_table_md(
+        &mut out,
+        &a.response_table_means,
+        levels,
+        ref_analysis.as_ref().map(|r| &r.response_table_means),
+    );
+    let _ = writeln!(
+        out,
+        "## Optimum\n\nBest levels by S/N: {}. {} Additive-model prediction: S/N {:.5} dB, mean response {:.5}.\n",
+        a.factors.iter().zip(&a.optimum_levels).map(|(f, l)| format!("{f} = {l}")).collect::<Vec<_>>().join(", "),
+        if a.optimum_is_a_run { "This combination is one of the runs." } else { "This combination is not one of the runs." },
+        a.predicted_sn,
+        a.predicted_mean
+    );
+    if let Some(c) = &result.confirmation {
+        let _ = writeln!(
+            out,
+            "Confirmation run at the optimum: simulated response {} (predicted {:.5}), S/N {} dB (predicted {:.5}); status {}{}.\n",
+            opt(c.simulated_response, 5),
+            c.predicted_mean,
+            opt(c.simulated_sn, 5),
+            c.predicted_sn,
+            c.status,
+            if c.reason.is_empty() { String::new() } else { format!(" ({})", c.reason) }
+        );
+    }
+    if let Some(fc) = &result.full_check {
+        let _ = writeln!(
+            out,
+            "Full grid ({} designs, {} failed): the best is {:?} with response {}; the array's optimum ranks {} with response {}. The array {} the best design{}.\n",
+            fc.runs,
+            fc.failed_runs,
+            fc.best_levels,
+            opt(fc.best_response, 5),
+            fc.optimum_rank.map_or("-".into(), |r| r.to_string()),
+            opt(fc.optimum_response, 5),
+            if fc.array_found_best { "found" } else { "did not find" },
+            if fc.tied_with_best.is_empty() { String::new() } else { format!(" ({} designs tie with it within {:.1e})", fc.tied_with_best.len(), fc.tie_tolerance) }
+        );
+    }
+    out.push_str("## Analysis of variance (Table VI)\n\n");
+    if let Some(r) = &a.regression_on_means {
+        regression_md(&mut out, "Regression ANOVA on the mean response", r);
+    }
+    if let Some(r) = ref_analysis
+        .as_ref()
+        .and_then(|r| r.regression_on_means.as_ref())
+    {
+        regression_md(
+            &mut out,
+            "The same computed from the published responses",
+            r,
+        );
+    }
+    if let Some(r) = &a.regression_on_sn {
+        regression_md(&mut out, "Regression ANOVA on S/N", r);
+    }
+    if let Some(c) = &a.categorical_on_means {
+        categorical_md(&mut out, "Categorical ANOVA on the mean response", c);
+    }
+    if let Some(c) = &a.categorical_on_sn {
+        categorical_md(&mut out, "Categorical ANOVA on S/N", c);
+    }
+    for n in &a.notes {
+        let _ = writeln!(out, "Note: {n}\n");
+    }
+    out
+}
+
+/// The response tables and ANOVA of an analysis alone (`pneuma analyze`).
+pub fn analysis_md(a: &Analysis, levels: usize) -> String {
+    let mut out = String::new();
+    out.push_str("## S/N ratio per run\n\n| Run | mean response | S/N |\n|---|---|---|\n");
+    for ((r, m), sn) in a.runs_used.iter().zip(&a.means).zip(&a.sn) {
+        let _ = writeln!(out, "| {r} | {m:.6} | {sn:.5} |");
+    }
+    out.push_str("\n## Mean S/N ratio per level\n\n");
+    response_table_md(&mut out, &a.response_table_sn, levels, None);
+    out.push_str("## Mean response per level\n\n");
+    response_table_md(&mut out, &a.response_table_means, levels, None);
+    let _ = writeln!(
+        out,
+        "Optimum by S/N: {}; predicted S/N {:.5}, predicted mean {:.5}.\n",
+        a.factors
+            .iter()
+            .zip(&a.optimum_levels)
+            .map(|(f, l)| format!("{f} = {l}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        a.predicted_sn,
+        a.predicted_mean
+    );
+    if let Some(r) = &a.regression_on_means {
+        regression_md(&mut out, "Regression ANOVA on the mean response", r);
+    }
+    if let Some(c) = &a.categorical_on_means {
+        categorical_md(&mut out, "Categorical ANOVA on the mean response", c);
+    }
+    if let Some(c) = &a.categorical_on_sn {
+        categorical_md(&mut out, "Categorical ANOVA on S/N", c);
+    }
+    out
+}

@@ -1,0 +1,71 @@
+//! From simulation records to the numbers the statistics see: the response
+//! of each simulation (with the study's policy for runs without one) and the
+//! S/N ratio of each inner run over its noise conditions.
+
+use crate::analysis::sn_ratio;
+use crate::runner::{metric_columns, RunRecord, SimRecord, Status};
+use crate::study::{MissingPolicy, Study};
+use serde::Serialize;
+
+/// Metrics that are times and can be censored at t_end.
+const TIME_METRICS: [&str; 4] = [
+    "settling_time",
+    "rise_time",
+    "settling_time_raw",
+    "rise_time_raw",
+];
+
+/// How one simulation's response was obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Treatment {
+    Measured,
+    /// No value (did not settle, did not move, or failed): set to t_end.
+    CensoredAtTEnd,
+    /// No value: left out of the analysis.
+    Excluded,
+}
+
+/// The response of one simulation and how it was obtained.
+pub fn response(study: &Study, sim: &SimRecord) -> (Option<f64>, Treatment) {
+    let columns = metric_columns();
+    let mut total = 0.0;
+    let mut missing = false;
+    for m in &study.metrics {
+        let v = columns
+            .iter()
+            .position(|c| c == m)
+            .and_then(|i| sim.metrics[i]);
+        match v {
+            // A run that did not settle has no settling time even if the
+            // formula's raw value exists: MODEL.md R8.
+            Some(v) if !(m == "settling_time" && sim.status != Status::Ok) => total += v,
+            _ => missing = true,
+        }
+    }
+    if !missing {
+        return (Some(total), Treatment::Measured);
+    }
+    let censorable = study.metrics.len() == 1 && TIME_METRICS.contains(&study.metrics[0].as_str());
+    match study.file.study.missing {
+        MissingPolicy::Censor if censorable => (Some(study.t_end()), Treatment::CensoredAtTEnd),
+        _ => (None, Treatment::Excluded),
+    }
+}
+
+/// The responses of a run over its noise conditions (kept values only).
+pub fn run_responses(study: &Study, rec: &RunRecord) -> Vec<f64> {
+    rec.sims
+        .iter()
+        .filter_map(|s| response(study, s).0)
+        .collect()
+}
+
+/// The S/N ratio of a run, None when it has no usable response.
+pub fn run_sn(study: &Study, rec: &RunRecord) -> Option<f64> {
+    let ys = run_responses(study, rec);
+    if ys.is_empty() {
+        return None;
+    }
+    sn_ratio(&ys, study.file.response.sn).ok()
+}

@@ -1,0 +1,144 @@
+//! Runs a study's simulations in parallel (rayon) and hands the results to a
+//! sink in run order as soon as each is ready, so a store can write them
+//! while later runs are still computing.
+
+use crate::study::{metric_value, RunSpec, Study};
+use pneuma_core::{simulate, Metrics, Run};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::sync::mpsc;
+
+/// What became of one simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Status {
+    /// Settled (the response exists).
+    Ok,
+    /// Finished, but did not settle or did not move (MODEL.md R8).
+    NotSettled,
+    /// The simulation failed; the reason is kept.
+    Failed(String),
+}
+
+impl Status {
+    /// The word written in runs.csv.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::NotSettled => "not-settled",
+            Status::Failed(_) => "failed",
+        }
+    }
+}
+
+/// One simulation: an inner run at one noise condition.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimRecord {
+    /// 1-based noise condition.
+    pub condition: usize,
+    /// Every metric, in [`metric_columns`] order; None where it has no value.
+    pub metrics: Vec<Option<f64>>,
+    /// steps, rejected, rhs_evals.
+    pub counters: [u64; 3],
+    pub status: Status,
+}
+
+/// One inner run with all its noise conditions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRecord {
+    /// 1-based run number.
+    pub run: usize,
+    pub sims: Vec<SimRecord>,
+}
+
+/// The metric columns of runs.csv, in a fixed (alphabetical) order.
+pub fn metric_columns() -> Vec<String> {
+    crate::study::metric_names()
+}
+
+/// Simulates one metric record from a finished run.
+fn record(condition: usize, outcome: Result<Run, String>, columns: &[String]) -> SimRecord {
+    match outcome {
+        Ok(run) => {
+            let status = if run.metrics.settled {
+                Status::Ok
+            } else {
+                Status::NotSettled
+            };
+            SimRecord {
+                condition,
+                metrics: columns
+                    .iter()
+                    .map(|c| metric_value(&run.metrics, c))
+                    .collect(),
+                counters: [
+                    run.stats.steps as u64,
+                    run.stats.rejected as u64,
+                    run.stats.rhs_evals as u64,
+                ],
+                status,
+            }
+        }
+        Err(reason) => SimRecord {
+            condition,
+            metrics: vec![None; columns.len()],
+            counters: [0; 3],
+            status: Status::Failed(reason),
+        },
+    }
+}
+
+/// Simulates inner run `spec` at every noise condition.
+pub fn run_one(study: &Study, spec: &RunSpec, columns: &[String]) -> RunRecord {
+    let sims = (0..study.noise_conditions.len())
+        .map(|c| {
+            let outcome = study
+                .params(spec, c)
+                .map_err(|e| e.to_string())
+                .and_then(|p| simulate(&p).map_err(|e| e.to_string()));
+            record(c + 1, outcome, columns)
+        })
+        .collect();
+    RunRecord {
+        run: spec.run,
+        sims,
+    }
+}
+
+/// Simulates the given settings once at noise condition 0 (confirmation).
+pub fn simulate_settings(study: &Study, settings: &[(String, f64)]) -> Result<Metrics, String> {
+    let p = study.params_with(settings, 0).map_err(|e| e.to_string())?;
+    simulate(&p).map(|r| r.metrics).map_err(|e| e.to_string())
+}
+
+/// Runs `todo` in parallel and calls `sink` with each record in the order
+/// of `todo`, as soon as all earlier ones have been passed on. A sink error
+/// stops the delivery (the error is returned; workers finish their runs).
+pub fn run_ordered<E>(
+    study: &Study,
+    todo: &[&RunSpec],
+    mut sink: impl FnMut(RunRecord) -> Result<(), E>,
+) -> Result<(), E> {
+    let columns = metric_columns();
+    let (tx, rx) = mpsc::channel::<(usize, RunRecord)>();
+    std::thread::scope(|scope| {
+        let cols = &columns;
+        scope.spawn(move || {
+            todo.par_iter()
+                .enumerate()
+                .for_each_with(tx, |tx, (i, spec)| {
+                    // The receiver only disappears after a sink error.
+                    let _ = tx.send((i, run_one(study, spec, cols)));
+                });
+        });
+        let mut pending = BTreeMap::new();
+        let mut next = 0;
+        for (i, rec) in rx.iter() {
+            pending.insert(i, rec);
+            while let Some(rec) = pending.remove(&next) {
+                sink(rec)?;
+                next += 1;
+            }
+        }
+        Ok(())
+    })
+}

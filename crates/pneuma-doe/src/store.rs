@@ -1,0 +1,350 @@
+//! runs.csv: written one complete run at a time and flushed, read back on
+//! `--resume` (a torn last line from a hard kill is dropped), and the copy
+//! of the study that a resume must match.
+
+use crate::responses::{response, run_sn};
+use crate::runner::{metric_columns, RunRecord, SimRecord, Status};
+use crate::study::{Study, StudyFile};
+use std::collections::BTreeMap;
+use std::fs::{File, OpenOptions};
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Errors of the run store.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StoreError {
+    #[error("{path}: {source}")]
+    Io { path: String, source: io::Error },
+    #[error(
+        "cannot resume: the study changed since {path} was written; differing settings: {keys}"
+    )]
+    StudyChanged { path: String, keys: String },
+    #[error(
+        "cannot resume: {path} has an unexpected header (written by another study or version)"
+    )]
+    HeaderMismatch { path: String },
+    #[error("cannot resume: {path} line {line}: {reason}")]
+    BadRow {
+        path: String,
+        line: usize,
+        reason: String,
+    },
+}
+
+fn io_err(path: &Path) -> impl FnOnce(io::Error) -> StoreError + '_ {
+    move |source| StoreError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// Column names of runs.csv for a study.
+pub fn header(study: &Study) -> Vec<String> {
+    let mut h = vec!["run".to_string()];
+    if study.noise_conditions.len() > 1 {
+        h.push("noise".into());
+    }
+    h.extend(
+        study
+            .file
+            .factors
+            .iter()
+            .map(|f| format!("level:{}", f.name)),
+    );
+    h.extend(study.parameter_paths.iter().cloned());
+    h.extend(metric_columns());
+    h.extend(
+        [
+            "steps",
+            "rejected",
+            "rhs_evals",
+            "response",
+            "treatment",
+            "sn",
+            "status",
+            "reason",
+        ]
+        .map(String::from),
+    );
+    h
+}
+
+/// Shortest text that reads back to the same f64 (bit for bit).
+fn num(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:?}")).unwrap_or_default()
+}
+
+/// The CSV rows of one run (one per noise condition).
+pub fn rows(study: &Study, rec: &RunRecord) -> Vec<Vec<String>> {
+    let spec = &study.runs[rec.run - 1];
+    let sn = run_sn(study, rec);
+    rec.sims
+        .iter()
+        .map(|s| {
+            let mut row = vec![rec.run.to_string()];
+            if study.noise_conditions.len() > 1 {
+                row.push(s.condition.to_string());
+            }
+            row.extend(
+                spec.levels
+                    .iter()
+                    .map(|l| l.map(|l| l.to_string()).unwrap_or_default()),
+            );
+            row.extend(spec.settings.iter().map(|(_, v)| num(Some(*v))));
+            row.extend(s.metrics.iter().map(|m| num(*m)));
+            row.extend(s.counters.iter().map(|c| c.to_string()));
+            let (y, treatment) = response(study, s);
+            row.push(num(y));
+            row.push(
+                serde_json::to_value(treatment)
+                    .ok()
+                    .and_then(|v| v.as_str().map(String::from))
+                    .unwrap_or_default(),
+            );
+            row.push(num(sn));
+            row.push(s.status.label().into());
+            row.push(match &s.status {
+                Status::Failed(r) => r.clone(),
+                Status::NotSettled => {
+                    "did not settle within 90 % of t_end (or did not move)".into()
+                }
+                Status::Ok => String::new(),
+            });
+            row
+        })
+        .collect()
+}
+
+/// Appends complete runs to runs.csv, flushing after each.
+pub struct RunWriter {
+    path: PathBuf,
+    out: csv::Writer<BufWriter<File>>,
+}
+
+impl RunWriter {
+    /// Creates runs.csv (with its header) or, on resume, appends to it after
+    /// truncating it to `keep_bytes` (the complete runs already there).
+    pub fn open(path: &Path, study: &Study, keep_bytes: Option<u64>) -> Result<Self, StoreError> {
+        let file = match keep_bytes {
+            Some(n) => {
+                let f = OpenOptions::new()
+                    .write(true)
+                    .open(path)
+                    .map_err(io_err(path))?;
+                f.set_len(n).map_err(io_err(path))?;
+                let mut f = OpenOptions::new()
+                    .append(true)
+                    .open(path)
+                    .map_err(io_err(path))?;
+                f.flush().map_err(io_err(path))?;
+                f
+            }
+            None => File::create(path).map_err(io_err(path))?,
+        };
+        let mut out = csv::WriterBuilder::new().from_writer(BufWriter::new(file));
+        if keep_bytes.is_none() {
+            out.write_record(header(study))
+                .map_err(|e| StoreError::Io {
+                    path: path.display().to_string(),
+                    source: e.into(),
+                })?;
+        }
+        Ok(RunWriter {
+            path: path.to_path_buf(),
+            out,
+        })
+    }
+
+    /// Writes one run and flushes it to the file.
+    pub fn write(&mut self, study: &Study, rec: &RunRecord) -> Result<(), StoreError> {
+        let p = self.path.display().to_string();
+        for row in rows(study, rec) {
+            self.out.write_record(&row).map_err(|e| StoreError::Io {
+                path: p.clone(),
+                source: e.into(),
+            })?;
+        }
+        self.out
+            .flush()
+            .map_err(|e| StoreError::Io { path: p, source: e })
+    }
+}
+
+/// Complete runs found in an existing runs.csv, and the byte length that
+/// holds exactly them (anything after, such as a torn line, is dropped).
+pub struct Existing {
+    pub records: BTreeMap<usize, RunRecord>,
+    pub complete_bytes: u64,
+}
+
+/// Reads back the complete runs of runs.csv.
+pub fn read_existing(path: &Path, study: &Study) -> Result<Existing, StoreError> {
+    let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+    let p = path.display().to_string();
+    let head = header(study);
+    let conditions = study.noise_conditions.len();
+    let columns = metric_columns();
+    let first_metric = head.iter().position(|h| h == &columns[0]).unwrap_or(0);
+    // Only lines ending in a newline are complete.
+    let mut lines = Vec::new();
+    let mut offset = 0u64;
+    for piece in text.split_inclusive('\n') {
+        if !piece.ends_with('\n') {
+            break;
+        }
+        offset += piece.len() as u64;
+        lines.push((piece, offset));
+    }
+    let Some(&(first, header_end)) = lines.first() else {
+        return Ok(Existing {
+            records: BTreeMap::new(),
+            complete_bytes: 0,
+        });
+    };
+    let parse = |line: &str| -> Vec<String> {
+        let mut r = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .from_reader(line.as_bytes());
+        r.records()
+            .next()
+            .and_then(Result::ok)
+            .map(|rec| rec.iter().map(String::from).collect())
+            .unwrap_or_default()
+    };
+    if parse(first) != head {
+        return Err(StoreError::HeaderMismatch { path: p });
+    }
+    let mut records = BTreeMap::new();
+    let mut complete_bytes = header_end;
+    let mut current: Option<RunRecord> = None;
+    for (n, &(line, end)) in lines.iter().enumerate().skip(1) {
+        let cells = parse(line);
+        if cells.len() != head.len() {
+            break; // torn or foreign: keep what came before
+        }
+        let bad = |reason: &str| StoreError::BadRow {
+            path: p.clone(),
+            line: n + 1,
+            reason: reason.into(),
+        };
+        let run: usize = cells[0].parse().map_err(|_| bad("run is not a number"))?;
+        if run == 0 || run > study.runs.len() {
+            return Err(bad("run number outside the design"));
+        }
+        let condition = if conditions > 1 {
+            cells[1].parse().map_err(|_| bad("noise is not a number"))?
+        } else {
+            1
+        };
+        let metric = |i: usize| -> Result<Option<f64>, StoreError> {
+            let c = &cells[first_metric + i];
+            if c.is_empty() {
+                Ok(None)
+            } else {
+                c.parse()
+                    .map(Some)
+                    .map_err(|_| bad("a metric is not a number"))
+            }
+        };
+        let metrics = (0..columns.len())
+            .map(metric)
+            .collect::<Result<Vec<_>, _>>()?;
+        let k = first_metric + columns.len();
+        let counter = |i: usize| {
+            cells[k + i]
+                .parse::<u64>()
+                .map_err(|_| bad("a counter is not a number"))
+        };
+        let counters = [counter(0)?, counter(1)?, counter(2)?];
+        let n_cols = head.len();
+        let status = match cells[n_cols - 2].as_str() {
+            "ok" => Status::Ok,
+            "not-settled" => Status::NotSettled,
+            "failed" => Status::Failed(cells[n_cols - 1].clone()),
+            _ => return Err(bad("unknown status")),
+        };
+        let sim = SimRecord {
+            condition,
+            metrics,
+            counters,
+            status,
+        };
+        let rec = current.get_or_insert_with(|| RunRecord {
+            run,
+            sims: Vec::new(),
+        });
+        if rec.run != run {
+            return Err(bad("rows of a run are not contiguous"));
+        }
+        rec.sims.push(sim);
+        if rec.sims.len() == conditions {
+            if let Some(done) = current.take() {
+                records.insert(done.run, done);
+            }
+            complete_bytes = end;
+        }
+    }
+    Ok(Existing {
+        records,
+        complete_bytes,
+    })
+}
+
+/// Writes the study copy that a later `--resume` compares against.
+pub fn write_study_copy(path: &Path, file: &StudyFile) -> Result<(), StoreError> {
+    let text = toml::to_string(file).unwrap_or_default();
+    std::fs::write(path, text).map_err(io_err(path))
+}
+
+/// Refuses a resume whose study differs from the copy, naming the keys.
+pub fn check_study_copy(path: &Path, file: &StudyFile) -> Result<(), StoreError> {
+    let old = std::fs::read_to_string(path).map_err(io_err(path))?;
+    let old: toml::Table = old.parse().unwrap_or_default();
+    let new: toml::Table = toml::to_string(file)
+        .unwrap_or_default()
+        .parse()
+        .unwrap_or_default();
+    let (mut a, mut b) = (BTreeMap::new(), BTreeMap::new());
+    flatten(&toml::Value::Table(old), "", &mut a);
+    flatten(&toml::Value::Table(new), "", &mut b);
+    let keys: Vec<String> = a
+        .keys()
+        .chain(b.keys())
+        .filter(|k| a.get(*k) != b.get(*k))
+        .cloned()
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    if keys.is_empty() {
+        Ok(())
+    } else {
+        Err(StoreError::StudyChanged {
+            path: path.display().to_string(),
+            keys: keys.join(", "),
+        })
+    }
+}
+
+fn flatten(v: &toml::Value, prefix: &str, out: &mut BTreeMap<String, String>) {
+    match v {
+        toml::Value::Table(t) => {
+            for (k, v) in t {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(v, &key, out);
+            }
+        }
+        toml::Value::Array(items) => {
+            for (i, v) in items.iter().enumerate() {
+                flatten(v, &format!("{prefix}[{i}]"), out);
+            }
+        }
+        other => {
+            out.insert(prefix.to_string(), other.to_string());
+        }
+    }
+}
