@@ -1,0 +1,192 @@
+//! Pieces of a sweep for embedders (the Python bindings, a distributed
+//! runner): run a chosen subset of a study's runs in the current rayon pool,
+//! and read runs.csv-style rows back into [`RunRecord`]s so that records
+//! computed elsewhere can be analysed with [`crate::sweep::finish`].
+
+use crate::runner::{metric_columns, run_one, RunRecord, SimRecord, Status};
+use crate::store::header;
+use crate::study::Study;
+use rayon::prelude::*;
+
+/// Why a chunk could not be run or read back.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ChunkError {
+    #[error("run {run} is outside the design (1..={runs})")]
+    RunOutOfRange { run: usize, runs: usize },
+    #[error("row {row}: {reason}")]
+    BadRow { row: usize, reason: String },
+    #[error("run {run} is missing from the records")]
+    MissingRun { run: usize },
+}
+
+/// Simulates the 1-based `runs` (any order, repeats allowed) in parallel in
+/// the current rayon pool (so `pool.install` chooses the threads) and returns
+/// their records in the order given.
+pub fn run_subset(study: &Study, runs: &[usize]) -> Result<Vec<RunRecord>, ChunkError> {
+    let n = study.runs.len();
+    let specs = runs
+        .iter()
+        .map(|&r| {
+            r.checked_sub(1)
+                .and_then(|i| study.runs.get(i))
+                .ok_or(ChunkError::RunOutOfRange { run: r, runs: n })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let columns = metric_columns();
+    Ok(specs
+        .par_iter()
+        .map(|spec| run_one(study, spec, &columns))
+        .collect())
+}
+
+/// Every run of the study, in run order, in the current rayon pool.
+pub fn run_all(study: &Study) -> Vec<RunRecord> {
+    let all: Vec<usize> = study.runs.iter().map(|r| r.run).collect();
+    run_subset(study, &all).unwrap_or_default()
+}
+
+/// Reads rows in the layout of [`crate::store::rows`] (no header) back into
+/// records, one per run in the order the runs first appear. Numbers must be
+/// written as `store::rows` writes them, so they read back bit for bit.
+pub fn records_from_rows<S: AsRef<str>>(
+    study: &Study,
+    rows: &[Vec<S>],
+) -> Result<Vec<RunRecord>, ChunkError> {
+    let head = header(study);
+    let columns = metric_columns();
+    let conditions = study.noise_conditions.len();
+    let first_metric = head.iter().position(|h| h == &columns[0]).unwrap_or(0);
+    let n_cols = head.len();
+    let mut records: Vec<RunRecord> = Vec::new();
+    for (i, row) in rows.iter().enumerate() {
+        let bad = |reason: &str| ChunkError::BadRow {
+            row: i + 1,
+            reason: reason.into(),
+        };
+        if row.len() != n_cols {
+            return Err(bad(&format!(
+                "{} cells, the study's runs.csv has {n_cols} columns",
+                row.len()
+            )));
+        }
+        let cell = |j: usize| row[j].as_ref();
+        let run: usize = cell(0).parse().map_err(|_| bad("run is not a number"))?;
+        if run == 0 || run > study.runs.len() {
+            return Err(bad("run number outside the design"));
+        }
+        let condition = if conditions > 1 {
+            cell(1).parse().map_err(|_| bad("noise is not a number"))?
+        } else {
+            1
+        };
+        let metrics = (0..columns.len())
+            .map(|k| {
+                let c = cell(first_metric + k);
+                if c.is_empty() {
+                    Ok(None)
+                } else {
+                    c.parse::<f64>()
+                        .map(Some)
+                        .map_err(|_| bad("a metric is not a number"))
+                }
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let k = first_metric + columns.len();
+        let counter = |j: usize| {
+            cell(k + j)
+                .parse::<u64>()
+                .map_err(|_| bad("a counter is not a number"))
+        };
+        let counters = [counter(0)?, counter(1)?, counter(2)?];
+        let status = match cell(n_cols - 2) {
+            "ok" => Status::Ok,
+            "not-settled" => Status::NotSettled,
+            "failed" => Status::Failed(cell(n_cols - 1).to_string()),
+            _ => return Err(bad("unknown status")),
+        };
+        let sim = SimRecord {
+            condition,
+            metrics,
+            counters,
+            status,
+        };
+        match records.last_mut() {
+            Some(last) if last.run == run => last.sims.push(sim),
+            _ => {
+                if records.iter().any(|r| r.run == run) {
+                    return Err(bad("rows of a run are not contiguous"));
+                }
+                records.push(RunRecord {
+                    run,
+                    sims: vec![sim],
+                });
+            }
+        }
+    }
+    if let Some(r) = records.iter().find(|r| r.sims.len() != conditions) {
+        return Err(ChunkError::BadRow {
+            row: 0,
+            reason: format!(
+                "run {} has {} noise conditions, the study has {conditions}",
+                r.run,
+                r.sims.len()
+            ),
+        });
+    }
+    Ok(records)
+}
+
+/// Sorts records into run order and checks that every run of the study is
+/// there exactly once (what [`crate::sweep::finish`] expects).
+pub fn complete_in_order(
+    study: &Study,
+    mut records: Vec<RunRecord>,
+) -> Result<Vec<RunRecord>, ChunkError> {
+    records.sort_by_key(|r| r.run);
+    records.dedup_by_key(|r| r.run);
+    for (i, spec) in study.runs.iter().enumerate() {
+        if records.get(i).map(|r| r.run) != Some(spec.run) {
+            return Err(ChunkError::MissingRun { run: spec.run });
+        }
+    }
+    Ok(records)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::store::rows;
+
+    const STUDY: &str = r#"
+[study]
+name = "tiny"
+design = "L4"
+t_end = 0.5
+[[factor]]
+name = "A"
+parameters = "cylinder_a.stroke"
+levels = [0.1, 0.2]
+[[factor]]
+name = "B"
+parameters = "cylinder_b.stroke"
+levels = [0.1, 0.2]
+"#;
+
+    #[test]
+    fn rows_round_trip_and_subsets_match() {
+        let study = Study::from_toml(STUDY, std::path::Path::new(".")).unwrap();
+        let all = run_all(&study);
+        assert_eq!(all.len(), 4);
+        let text: Vec<Vec<String>> = all.iter().flat_map(|r| rows(&study, r)).collect();
+        let back = records_from_rows(&study, &text).unwrap();
+        assert_eq!(back, all);
+        let part = run_subset(&study, &[3, 1]).unwrap();
+        assert_eq!(part[0], all[2]);
+        assert_eq!(part[1], all[0]);
+        assert!(run_subset(&study, &[5]).is_err());
+        let merged = complete_in_order(&study, vec![all[3].clone(), all[0].clone()]);
+        assert_eq!(merged, Err(ChunkError::MissingRun { run: 2 }));
+        assert_eq!(complete_in_order(&study, back).unwrap(), all);
+    }
+}
