@@ -135,11 +135,52 @@ pub fn set_path(tree: &mut Table, path: &str, value: Value) -> Result<(), Config
     })
 }
 
+/// A number as the TOML value the parameter at `path` expects: an integer
+/// for integer parameters (such as `simulation.max_steps`) when the number
+/// is integral, else a float.
+pub fn number_value(path: &str, v: f64) -> Value {
+    let mut node = Value::Table(default_tree());
+    for part in path.split('.') {
+        node = match node {
+            Value::Table(mut t) => t.remove(part).unwrap_or(Value::Float(0.0)),
+            other => other,
+        };
+    }
+    match node {
+        Value::Integer(_) if v.fract() == 0.0 && v.abs() < 9.0e15 => Value::Integer(v as i64),
+        _ => Value::Float(v),
+    }
+}
+
 /// Whether a dotted key path names a parameter (a leaf of the tree).
 pub fn is_parameter_path(path: &str) -> Result<(), ConfigError> {
     let mut probe = Table::new();
     set_path(&mut probe, path, Value::Float(0.0))?;
-    check_keys(&probe, &default_tree(), "")
+    let defaults = default_tree();
+    // `check_keys` accepts a table where the defaults hold a value (the type
+    // error is left to deserialisation), and words a table as "expected a
+    // table": say what is wrong with the path instead.
+    let mut node = &defaults;
+    let mut parts = path.split('.').peekable();
+    while let Some(part) = parts.next() {
+        match (node.get(part), parts.peek()) {
+            (Some(Value::Table(t)), Some(_)) => node = t,
+            (Some(Value::Table(_)), None) => {
+                return Err(ConfigError::WrongType {
+                    key: path.to_string(),
+                    reason: "is a table of parameters, not a parameter".into(),
+                })
+            }
+            (Some(_), Some(_)) => {
+                return Err(ConfigError::WrongType {
+                    key: path.to_string(),
+                    reason: format!("`{part}` is a parameter, not a table"),
+                })
+            }
+            _ => break, // a leaf, an optional key or an unknown one
+        }
+    }
+    check_keys(&probe, &defaults, "")
 }
 
 fn merge(base: &mut Table, user: &Table) {

@@ -164,7 +164,8 @@ fn sample<const N: usize>(
         while i + 1 < steps.len() && steps[i].t1() < t {
             i += 1;
         }
-        let y = steps[i].eval(t);
+        // Step ends are exact states, not interpolated ones.
+        let y = if t >= steps[i].t1() { *steps[i].y1() } else { steps[i].eval(t) };
         let (ra, rb) = system.axis_rates(&y);
         tr.t.push(t);
         tr.x.push(y[idx::X_A] + y[idx::X_B]);

@@ -212,26 +212,8 @@ impl Study {
 
     /// Validates a study given as a key tree (TOML table, Python dict).
     pub fn from_table(table: Table, dir: &std::path::Path) -> Result<Study, ConfigError> {
-        let file: StudyFile =
-            serde_path_to_error::deserialize(Value::Table(table)).map_err(|e| {
-                let key = e.path().to_string();
-                let reason = e.into_inner().to_string();
-                match reason.strip_prefix("unknown field `") {
-                    Some(rest) => ConfigError::UnknownKey {
-                        key: format!(
-                            "{}{}",
-                            if key == "." {
-                                String::new()
-                            } else {
-                                format!("{key}.")
-                            },
-                            rest.split('`').next().unwrap_or("")
-                        ),
-                        suggestion: None,
-                    },
-                    None => ConfigError::WrongType { key, reason },
-                }
-            })?;
+        let file: StudyFile = serde_path_to_error::deserialize(Value::Table(table))
+            .map_err(|e| serde_error(e.path().to_string(), e.into_inner().to_string()))?;
         Self::from_file_struct(file, dir)
     }
 
@@ -270,15 +252,29 @@ impl Study {
             return Err(bad("factor", "[]", "a study needs at least one [[factor]]"));
         }
         let mut names: Vec<&str> = Vec::new();
-        for (i, f) in file.factors.iter().chain(&file.noise).enumerate() {
+        let mut paths: Vec<&str> = Vec::new();
+        let labelled = (file.factors.iter().enumerate().map(|(i, f)| (format!("factor[{i}]"), f)))
+            .chain(file.noise.iter().enumerate().map(|(i, f)| (format!("noise[{i}]"), f)));
+        for ((label, f), ps) in labelled.zip(factors.iter().chain(&noise)) {
             if names.contains(&f.name.as_str()) {
                 return Err(bad(
-                    format!("factor[{i}].name"),
+                    format!("{label}.name"),
                     &f.name,
                     "duplicate factor name",
                 ));
             }
             names.push(&f.name);
+            // Two factors setting one parameter: the later would silently win.
+            for p in ps {
+                if paths.contains(&p.as_str()) {
+                    return Err(bad(
+                        format!("{label}.parameters"),
+                        p,
+                        "this parameter is already set by another factor",
+                    ));
+                }
+                paths.push(p);
+            }
         }
 
         let level_counts: Vec<usize> = file.factors.iter().map(|f| f.levels.len()).collect();
@@ -378,7 +374,7 @@ impl Study {
             .map(Vec::as_slice)
             .unwrap_or(&[]);
         for (path, v) in settings.iter().chain(noise) {
-            config::set_path(&mut tree, path, Value::Float(*v))?;
+            config::set_path(&mut tree, path, config::number_value(path, *v))?;
         }
         config::params_from_table(&tree)
     }
@@ -394,6 +390,46 @@ impl Study {
             .collect();
         settings_at(&self.file.factors, &paths, levels)
     }
+}
+
+/// A deserialisation error of the study file as a `ConfigError` that names
+/// the full key path: serde's path already ends in an unknown field, and
+/// stops at the table of a missing one.
+fn serde_error(path: String, reason: String) -> ConfigError {
+    let path = if path == "." { String::new() } else { path };
+    let join = |field: &str| {
+        if path.is_empty() {
+            field.to_string()
+        } else if path == field || path.ends_with(&format!(".{field}")) {
+            path.clone()
+        } else {
+            format!("{path}.{field}")
+        }
+    };
+    // Backquoted names: the field first, then the expected ones.
+    let names: Vec<&str> = reason.split('`').skip(1).step_by(2).collect();
+    if reason.starts_with("unknown field `") {
+        let field = names.first().copied().unwrap_or("");
+        let key = join(field);
+        let parent = key.rsplit_once('.').map(|(p, _)| p);
+        let suggestion = names
+            .iter()
+            .skip(1)
+            .map(|c| (strsim::damerau_levenshtein(field, c), *c))
+            .filter(|(d, c)| *d <= 3.max(c.len() / 3))
+            .min()
+            .map(|(_, c)| parent.map_or(c.to_string(), |p| format!("{p}.{c}")));
+        return ConfigError::UnknownKey { key, suggestion };
+    }
+    if reason.starts_with("missing field `") {
+        let field = names.first().copied().unwrap_or("");
+        return ConfigError::WrongType {
+            key: join(field),
+            reason: "is required but missing".into(),
+        };
+    }
+    let key = if path.is_empty() { "(top level)".into() } else { path };
+    ConfigError::WrongType { key, reason }
 }
 
 fn prefix_key(e: ConfigError, prefix: &str) -> ConfigError {
@@ -441,10 +477,11 @@ fn check_factors(
                     key: format!("{} = {p} (no such parameter)", key("parameters")),
                     suggestion,
                 },
+                ConfigError::WrongType { reason, .. } => bad(key("parameters"), p, reason),
                 other => other,
             })?;
             if p == "profile"
-                || p.starts_with("simulation.max")
+                || p.starts_with("options.")
                 || p == "simulation.method"
                 || p == "simulation.band_centre"
             {
@@ -584,12 +621,22 @@ fn build_design(
         .map_err(to_err)
 }
 
+/// Most samples of an `lhs` design (every run is validated and stored).
+pub const MAX_LHS_SAMPLES: usize = 1_000_000;
+
 fn lhs_runs(file: &StudyFile, paths: &[Vec<String>]) -> Result<Vec<RunSpec>, ConfigError> {
     let s = &file.study;
     let n = s
         .samples
         .filter(|&n| n > 0)
         .ok_or_else(|| bad("study.samples", "", "an lhs design needs samples >= 1"))?;
+    if n > MAX_LHS_SAMPLES {
+        return Err(bad(
+            "study.samples",
+            n.to_string(),
+            format!("an lhs design takes at most {MAX_LHS_SAMPLES} samples"),
+        ));
+    }
     let seed = s.seed.unwrap_or(0);
     let u = design::latin_hypercube(n, file.factors.len(), seed)
         .map_err(|e| bad("study.samples", n.to_string(), e.to_string()))?;

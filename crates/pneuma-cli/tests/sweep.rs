@@ -1,0 +1,223 @@
+//! `pneuma sweep` and `pneuma analyze` through the real binary:
+//! outputs, determinism across thread counts, kill-and-resume, failed runs,
+//! and the paper's Tables V and VI from its Table IV.
+
+mod common;
+use common::*;
+use std::path::Path;
+use std::process::Stdio;
+use std::time::Duration;
+
+fn sweep(study: &Path, out: &Path, threads: &str) {
+    run_ok(
+        bin()
+            .args(["sweep", "-q", "--no-plots", "--out"])
+            .arg(out)
+            .arg(study)
+            .env("RAYON_NUM_THREADS", threads),
+    );
+}
+
+fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn l9_sweep_writes_every_output_and_explains_the_differences() {
+    let out = temp_dir("l9");
+    run_ok(bin().args(["sweep", "-q", "--out"]).arg(&out).arg(root().join("studies/l9.toml")));
+    for f in ["runs.csv", "analysis.json", "report.md", "main_effects.svg", "responses.svg", "study.toml"] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let runs = String::from_utf8(read(&out.join("runs.csv"))).unwrap();
+    let header: Vec<&str> = runs.lines().next().unwrap().split(',').collect();
+    for col in ["run", "level:P1", "cylinder_a.area_cap", "cylinder_b.stroke", "settling_time", "moved_b", "sn", "status"] {
+        assert!(header.contains(&col), "runs.csv lacks {col}");
+    }
+    assert_eq!(runs.lines().count(), 10);
+    let report = String::from_utf8(read(&out.join("report.md"))).unwrap();
+    assert!(report.contains("paper Table IV"));
+    assert!(report.contains("Why our Table IV differs"));
+    assert!(report.contains("moved_b = false"));
+    let a: serde_json::Value = serde_json::from_slice(&read(&out.join("analysis.json"))).unwrap();
+    assert!(a["analysis"]["response_table_sn"].is_object());
+    assert!(a["confirmation"]["simulated_response"].is_number());
+    // The runs that do not settle are said to be censored, with reasons.
+    let treated = a["treated_runs"].as_array().unwrap();
+    assert!(treated.iter().all(|t| t["treatment"] == "censored-at-t-end" && !t["reason"].as_str().unwrap().is_empty()));
+}
+
+#[test]
+fn outputs_are_byte_identical_for_1_2_and_4_threads() {
+    let study = root().join("studies/robust.toml");
+    let base = temp_dir("det-1");
+    sweep(&study, &base, "1");
+    for threads in ["2", "4"] {
+        let other = temp_dir(&format!("det-{threads}"));
+        sweep(&study, &other, threads);
+        for f in ["runs.csv", "analysis.json", "report.md"] {
+            assert!(read(&base.join(f)) == read(&other.join(f)), "{f} differs with {threads} threads");
+        }
+    }
+}
+
+/// A study slow enough to be killed part-way: the 81-run grid at a tight
+/// tolerance on one thread.
+fn slow_study(dir: &Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(root().join("studies/full-factorial.toml"))
+        .unwrap()
+        .replace("rtol = 1e-6", "rtol = 1e-9")
+        .replace("check_full = true", "check_full = false");
+    let p = dir.join("slow.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn killed_sweep_resumes_to_identical_files() {
+    let dir = temp_dir("resume");
+    let study = slow_study(&dir);
+    let full = dir.join("full");
+    sweep(&study, &full, "1");
+    let total_lines = String::from_utf8(read(&full.join("runs.csv"))).unwrap().lines().count();
+    let out = dir.join("killed");
+    // Kill at increasing delays until the kill lands mid-sweep (the exact
+    // point varies from run to run: that is the randomness of the test).
+    let mut interrupted = false;
+    for delay_ms in [40u64, 80, 120, 200, 300, 500] {
+        let _ = std::fs::remove_dir_all(&out);
+        let mut child = bin()
+            .args(["sweep", "-q", "--no-plots", "--out"])
+            .arg(&out)
+            .arg(&study)
+            .env("RAYON_NUM_THREADS", "1")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(delay_ms));
+        let _ = child.kill(); // SIGKILL
+        let _ = child.wait();
+        let lines = std::fs::read_to_string(out.join("runs.csv")).map(|t| t.lines().count()).unwrap_or(0);
+        if lines > 1 && lines < total_lines {
+            interrupted = true;
+            break;
+        }
+    }
+    assert!(interrupted, "never managed to kill the sweep part-way");
+    // A torn last line, as a hard kill mid-write would leave.
+    let mut f = std::fs::OpenOptions::new().append(true).open(out.join("runs.csv")).unwrap();
+    std::io::Write::write_all(&mut f, b"42,1,2,3").unwrap();
+    drop(f);
+    let resumed = run_ok(
+        bin().args(["sweep", "-q", "--no-plots", "--resume", "--out"]).arg(&out).arg(&study).env("RAYON_NUM_THREADS", "2"),
+    );
+    let msg = String::from_utf8_lossy(&resumed.stderr);
+    assert!(!msg.contains("(0 resumed)"), "nothing was resumed: {msg}");
+    for f in ["runs.csv", "analysis.json", "report.md"] {
+        assert!(read(&full.join(f)) == read(&out.join(f)), "{f} differs after resume");
+    }
+    // A changed study is refused, naming what changed.
+    let changed = dir.join("changed.toml");
+    std::fs::write(&changed, std::fs::read_to_string(&study).unwrap().replace("t_end = 5.0", "t_end = 4.0")).unwrap();
+    let out2 = bin().args(["sweep", "-q", "--no-plots", "--resume", "--out"]).arg(&out).arg(&changed).output().unwrap();
+    assert!(!out2.status.success());
+    assert!(String::from_utf8_lossy(&out2.stderr).contains("study.t_end"));
+}
+
+#[test]
+fn failed_runs_are_recorded_with_reasons_and_the_rest_complete() {
+    let dir = temp_dir("poison");
+    let text = std::fs::read_to_string(root().join("studies/l9.toml")).unwrap().replace(
+        "[[factor]]\nname = \"P4\"\nparameters = \"cylinder_b.stroke\"\nlevels = [0.1, 0.2, 0.3]",
+        // Level 2 of P4 also gives the solver a budget of 20 steps, level 3 a
+        // wall-clock budget of 1 ns: both must fail, with their reasons.
+        "[[factor]]\nname = \"P4\"\nparameters = [\"cylinder_b.stroke\", \"simulation.max_steps\", \"simulation.max_wall_time\"]\nlevels = [[0.1, 200000, 0.0], [0.2, 20, 0.0], [0.3, 200000, 1e-9]]",
+    );
+    assert!(text.contains("max_wall_time"));
+    let study = dir.join("poison.toml");
+    std::fs::write(&study, text).unwrap();
+    let out = dir.join("out");
+    sweep(&study, &out, "2");
+    let runs = String::from_utf8(read(&out.join("runs.csv"))).unwrap();
+    let mut rdr = csv::Reader::from_reader(runs.as_bytes());
+    let h = rdr.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let rows: Vec<csv::StringRecord> = rdr.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 9);
+    for r in &rows {
+        let level: usize = r[col("level:P4")].parse().unwrap();
+        match level {
+            2 => {
+                assert_eq!(&r[col("status")], "failed");
+                assert!(r[col("reason")].contains("trial steps"), "{}", &r[col("reason")]);
+            }
+            3 => {
+                assert_eq!(&r[col("status")], "failed");
+                assert!(r[col("reason")].contains("wall-clock"), "{}", &r[col("reason")]);
+            }
+            _ => assert_ne!(&r[col("status")], "failed"),
+        }
+    }
+    let a: serde_json::Value = serde_json::from_slice(&read(&out.join("analysis.json"))).unwrap();
+    let failed: Vec<&serde_json::Value> = a["treated_runs"].as_array().unwrap().iter().filter(|t| t["status"] == "failed").collect();
+    assert_eq!(failed.len(), 6);
+    assert!(failed.iter().all(|t| t["treatment"] == "censored-at-t-end"));
+    assert_eq!(a["missing_policy"], "censor");
+}
+
+/// `pneuma analyze` on the paper's Table IV against the independent golden
+/// vectors (statsmodels), 1e-6 relative.
+#[test]
+fn analyze_reproduces_the_paper_tables_from_table_iv() {
+    let golden: serde_json::Value =
+        serde_json::from_slice(&read(&root().join("tests/data/golden/paper_l9.json"))).unwrap();
+    let dir = temp_dir("analyze");
+    let y = dir.join("y.csv");
+    let ys: Vec<String> = golden["inputs"]["y"].as_array().unwrap().iter().map(|v| v.to_string()).collect();
+    std::fs::write(&y, format!("settling_time\n{}\n", ys.join("\n"))).unwrap();
+    let out = run_ok(bin().args(["analyze", "--design", "L9", "--json", "--responses"]).arg(&y));
+    let a: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let close = |ours: &serde_json::Value, theirs: &serde_json::Value, what: &str| {
+        let (o, t) = (ours.as_f64().unwrap(), theirs.as_f64().unwrap());
+        assert!((o - t).abs() <= 1e-6 * t.abs().max(1e-3), "{what}: {o} vs {t}");
+    };
+    for (i, s) in a["sn"].as_array().unwrap().iter().enumerate() {
+        close(s, &golden["sn_smaller_is_better_per_trial"][i], "S/N");
+    }
+    let factors = a["response_table_sn"]["factors"].as_array().unwrap();
+    for (j, f) in factors.iter().enumerate() {
+        let name = format!("P{}", j + 1);
+        for l in 0..3 {
+            close(&f["level_means"][l], &golden["response_table_sn"]["level_means"][&name][l], "Table V");
+            // The paper's printed values, to half a unit of their last decimal.
+            let printed = &golden["inputs"]["paper_table_V"][&name][l];
+            let decimals = printed.to_string().split('.').nth(1).map_or(0, str::len) as i32;
+            let ours = f["level_means"][l].as_f64().unwrap();
+            assert!((ours - printed.as_f64().unwrap()).abs() <= 0.5 * 10f64.powi(-decimals) + 1e-12, "paper's Table V {name}: {ours} vs {printed}");
+        }
+        assert_eq!(f["rank"], golden["response_table_sn"]["rank"][&name]);
+    }
+    for row in a["regression_on_means"]["sequential"].as_array().unwrap() {
+        let src = row["source"].as_str().unwrap();
+        let g = &golden["regression_numeric_on_y"]["anova_typ1"][src];
+        close(&row["ss"], &g["SS"], "Table VI SS");
+        if !row["f"].is_null() {
+            close(&row["f"], &g["F"], "Table VI F");
+            close(&row["p"], &g["P"], "Table VI P");
+        }
+    }
+    let pooled = &a["categorical_on_means"]["pooled"];
+    assert_eq!(pooled["pooled_factors"][0], "P4");
+    for row in pooled["rows"].as_array().unwrap() {
+        let src = row["source"].as_str().unwrap();
+        let g = &golden["anova_categorical_on_y"]["pooled_smallest"]["table"][src];
+        close(&row["ss"], &g["SS"], "pooled SS");
+        if !row["f"].is_null() {
+            close(&row["f"], &g["F"], "pooled F");
+        }
+    }
+    close(&a["predicted_sn"], &golden["prediction"]["predicted_sn_at_opt"], "prediction");
+    close(&a["predicted_mean"], &golden["prediction"]["predicted_mean_at_opt"], "prediction of the mean");
+    assert_eq!(a["optimum_levels"], serde_json::json!([3, 3, 1, 2]));
+}
