@@ -244,7 +244,7 @@ pub fn finish(
         response: study.metrics.clone(),
         missing_policy: study.file.study.missing,
         treated_runs: treated,
-        ties: ties(&run_means, tol),
+        ties: ties(&measured_means(study, &records, &run_means), tol),
         tie_tolerance: tol,
         run_responses: run_means,
         analysis,
@@ -253,6 +253,16 @@ pub fn finish(
         records,
         resumed_runs,
     })
+}
+
+/// Run means of the runs whose every response was measured: censored
+/// values are bounds, not results, and do not tie.
+fn measured_means(study: &Study, records: &[RunRecord], means: &[Option<f64>]) -> Vec<Option<f64>> {
+    records
+        .iter()
+        .zip(means)
+        .map(|(r, m)| m.filter(|_| r.sims.iter().all(|s| response(study, s).1 == Treatment::Measured)))
+        .collect()
 }
 
 /// Groups of runs whose responses lie within `tol` of each other.
