@@ -253,8 +253,15 @@ impl Study {
         }
         let mut names: Vec<&str> = Vec::new();
         let mut paths: Vec<&str> = Vec::new();
-        let labelled = (file.factors.iter().enumerate().map(|(i, f)| (format!("factor[{i}]"), f)))
-            .chain(file.noise.iter().enumerate().map(|(i, f)| (format!("noise[{i}]"), f)));
+        let label = |table: &str, i: usize| format!("{table}[{i}]");
+        let labelled = (file.factors.iter().enumerate())
+            .map(|(i, f)| (label("factor", i), f))
+            .chain(
+                file.noise
+                    .iter()
+                    .enumerate()
+                    .map(|(i, f)| (label("noise", i), f)),
+            );
         for ((label, f), ps) in labelled.zip(factors.iter().chain(&noise)) {
             if names.contains(&f.name.as_str()) {
                 return Err(bad(
@@ -428,7 +435,11 @@ fn serde_error(path: String, reason: String) -> ConfigError {
             reason: "is required but missing".into(),
         };
     }
-    let key = if path.is_empty() { "(top level)".into() } else { path };
+    let key = if path.is_empty() {
+        "(top level)".into()
+    } else {
+        path
+    };
     ConfigError::WrongType { key, reason }
 }
 
