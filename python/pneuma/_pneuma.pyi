@@ -1,0 +1,94 @@
+"""Type stubs of the Rust extension module ``pneuma._pneuma``."""
+
+import os
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+class ConfigError(ValueError):
+    """A parameter, study or analysis input that cannot be used; the message is
+    the CLI's (after ``error: ``)."""
+
+    key: Optional[str]
+
+class SolverError(RuntimeError):
+    """The integrator failed (or ran out of its wall-clock budget)."""
+
+class Simulation:
+    columns: List[str]
+    t: npt.NDArray[np.float64]
+    x: npt.NDArray[np.float64]
+    x_a: npt.NDArray[np.float64]
+    x_b: npt.NDArray[np.float64]
+    v_a: npt.NDArray[np.float64]
+    v_b: npt.NDArray[np.float64]
+    p_a1: npt.NDArray[np.float64]
+    p_a2: npt.NDArray[np.float64]
+    p_b1: npt.NDArray[np.float64]
+    p_b2: npt.NDArray[np.float64]
+    u_a: npt.NDArray[np.float64]
+    u_b: npt.NDArray[np.float64]
+    @property
+    def metrics(self) -> Dict[str, Any]: ...
+    def to_pandas(self) -> Any: ...
+
+class Study:
+    def __init__(self, spec: Mapping[str, Any], dir: Optional[Union[str, os.PathLike[str]]] = None) -> None: ...
+    @staticmethod
+    def from_toml(path: Union[str, os.PathLike[str]]) -> "Study": ...
+    @staticmethod
+    def from_toml_text(text: str, dir: Optional[Union[str, os.PathLike[str]]] = None) -> "Study": ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def n_runs(self) -> int: ...
+    @property
+    def run_numbers(self) -> List[int]: ...
+    @property
+    def noise_conditions(self) -> int: ...
+    @property
+    def factors(self) -> List[str]: ...
+    @property
+    def toml(self) -> str: ...
+    @property
+    def dir(self) -> "os.PathLike[str]": ...
+    @property
+    def columns(self) -> List[str]: ...
+
+class SweepResult:
+    @property
+    def columns(self) -> List[str]: ...
+    @property
+    def runs(self) -> Dict[str, Union[npt.NDArray[np.float64], List[str]]]: ...
+    @property
+    def analysis(self) -> Dict[str, Any]: ...
+    @property
+    def rows(self) -> List[List[str]]: ...
+    def to_pandas(self) -> Any: ...
+
+def simulate(
+    params: Optional[Union[Mapping[str, Any], str, os.PathLike[str]]] = None,
+    *,
+    profile: Optional[str] = None,
+    t_end: Optional[float] = None,
+    dt: float = 1e-3,
+) -> Simulation: ...
+def sweep(study: Study, threads: Optional[int] = None, check_full: bool = False) -> SweepResult: ...
+def run_chunk(study: Study, runs: Sequence[int], threads: Optional[int] = None) -> List[List[str]]: ...
+def finish_rows(
+    study: Study,
+    rows: Sequence[Sequence[str]],
+    threads: Optional[int] = None,
+    check_full: bool = False,
+) -> SweepResult: ...
+def analyze(
+    design: str,
+    responses: Any,
+    sn: str = "smaller-is-better",
+    factors: Optional[Sequence[str]] = None,
+) -> Dict[str, Any]: ...
+def orthogonal_array(name: str) -> npt.NDArray[np.int64]: ...
+def designs() -> List[str]: ...

@@ -1,0 +1,64 @@
+"""Sweeps over a ``dask.distributed`` cluster.
+
+The run numbers of a study are split into chunks; each chunk is one task
+in which a worker imports pneuma and runs the Rust engine on those runs
+(the study travels as its TOML text). The client gathers the runs.csv rows
+in run order and hands them to the Rust analysis, so the result equals
+``pneuma.sweep(study)`` on one machine.
+
+dask is optional: ``pip install 'pneuma[distributed]'``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, List, Optional, Sequence
+
+from . import _pneuma
+from ._pneuma import Study, SweepResult
+
+__all__ = ["sweep", "chunks", "run_chunk"]
+
+
+def chunks(runs: Sequence[int], chunk_size: int) -> List[List[int]]:
+    """Splits run numbers into consecutive chunks of at most ``chunk_size``."""
+    if chunk_size < 1:
+        raise ValueError("chunk_size must be at least 1")
+    runs = list(runs)
+    return [runs[i : i + chunk_size] for i in range(0, len(runs), chunk_size)]
+
+
+def run_chunk(
+    study_toml: str, study_dir: str, runs: List[int], threads: Optional[int] = None
+) -> List[List[str]]:
+    """Worker side: parses the study and runs ``runs``; returns runs.csv rows."""
+    study = Study.from_toml_text(study_toml, study_dir)
+    return _pneuma.run_chunk(study, runs, threads)
+
+
+def sweep(
+    study: Study,
+    client: Any,
+    chunk_size: int = 4,
+    *,
+    threads_per_task: Optional[int] = None,
+    check_full: bool = False,
+) -> SweepResult:
+    """Runs ``study`` on the workers of ``client`` (a ``dask.distributed.Client``)
+    in chunks of ``chunk_size`` runs and analyses the gathered runs.
+
+    ``threads_per_task`` sizes each task's rayon pool (default: all cores of
+    the worker). The confirmation run (and the full grid, when asked) run on
+    the client, as in a local sweep.
+    """
+    if not isinstance(study, Study):
+        raise TypeError("study must be a pneuma.Study")
+    text, folder = study.toml, str(study.dir)
+    parts = chunks(study.run_numbers, chunk_size)
+    futures = [
+        client.submit(run_chunk, text, folder, part, threads_per_task, pure=False)
+        for part in parts
+    ]
+    # gather keeps the order of the futures, so rows come back in run order.
+    results = client.gather(futures)
+    rows = [row for chunk_rows in results for row in chunk_rows]
+    return _pneuma.finish_rows(study, rows, None, check_full)
