@@ -113,6 +113,11 @@ pub fn simulate_settings(study: &Study, settings: &[(String, f64)]) -> Result<Me
 /// Runs `todo` in parallel and calls `sink` with each record in the order
 /// of `todo`, as soon as all earlier ones have been passed on. A sink error
 /// stops the delivery (the error is returned; workers finish their runs).
+///
+/// The simulations run on the rayon pool of the calling thread: the global
+/// pool, or the pool of a `ThreadPool::install` around the call. The
+/// calling thread delivers to the sink; when it is itself one of the pool's
+/// workers it also simulates while no record is waiting.
 pub fn run_ordered<E>(
     study: &Study,
     todo: &[&RunSpec],
@@ -120,9 +125,9 @@ pub fn run_ordered<E>(
 ) -> Result<(), E> {
     let columns = metric_columns();
     let (tx, rx) = mpsc::channel::<(usize, RunRecord)>();
-    std::thread::scope(|scope| {
-        let cols = &columns;
-        scope.spawn(move || {
+    let cols = &columns;
+    rayon::in_place_scope(|scope| {
+        scope.spawn(move |_| {
             todo.par_iter()
                 .enumerate()
                 .for_each_with(tx, |tx, (i, spec)| {
@@ -132,7 +137,25 @@ pub fn run_ordered<E>(
         });
         let mut pending = BTreeMap::new();
         let mut next = 0;
-        for (i, rec) in rx.iter() {
+        loop {
+            let (i, rec) = match rx.try_recv() {
+                Ok(m) => m,
+                Err(mpsc::TryRecvError::Disconnected) => break,
+                Err(mpsc::TryRecvError::Empty) => match rayon::yield_now() {
+                    // A worker of the pool: it just ran a job, or found none.
+                    Some(rayon::Yield::Executed) => continue,
+                    Some(rayon::Yield::Idle) => match rx.recv_timeout(IDLE_POLL) {
+                        Ok(m) => m,
+                        Err(mpsc::RecvTimeoutError::Timeout) => continue,
+                        Err(mpsc::RecvTimeoutError::Disconnected) => break,
+                    },
+                    // Not a worker: just wait.
+                    None => match rx.recv() {
+                        Ok(m) => m,
+                        Err(_) => break,
+                    },
+                },
+            };
             pending.insert(i, rec);
             while let Some(rec) = pending.remove(&next) {
                 sink(rec)?;
@@ -142,3 +165,7 @@ pub fn run_ordered<E>(
         Ok(())
     })
 }
+
+/// How long a pool worker delivering records waits for one before it looks
+/// for simulation work again.
+const IDLE_POLL: std::time::Duration = std::time::Duration::from_micros(200);

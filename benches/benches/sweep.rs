@@ -1,0 +1,97 @@
+//! Sweeps: the paper's L9 and the 81-run full factorial of the same four
+//! factors, on rayon pools of 1 and 2 threads; and the Taguchi analysis
+//! alone (S/N, response tables, both ANOVAs) on an L9 and an L27.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use pneuma_doe::analysis::SnType;
+use pneuma_doe::analyze::analyze;
+use pneuma_doe::design::orthogonal;
+use pneuma_doe::runner::run_ordered;
+use pneuma_doe::study::Study;
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Duration;
+
+const STUDIES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../studies");
+
+/// studies/l9.toml, and the same four factors as a 3^4 full factorial.
+fn studies() -> [(&'static str, Study); 2] {
+    let dir = Path::new(STUDIES);
+    let text = std::fs::read_to_string(dir.join("l9.toml")).expect("studies/l9.toml");
+    let l9 = Study::from_toml(&text, dir).expect("l9 study");
+    // Full factorial: no column assignment, no paper reference column.
+    let full: String = text
+        .split("[reference]")
+        .next()
+        .unwrap()
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("column"))
+        .map(|l| {
+            if l.trim_start().starts_with("design") {
+                "design = \"full-factorial\"".to_string()
+            } else if l.trim_start().starts_with("name = \"l9\"") {
+                "name = \"full81\"".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let full = Study::from_toml(&full, dir).expect("full-factorial study");
+    assert_eq!(full.runs.len(), 81);
+    [("l9", l9), ("full81", full)]
+}
+
+fn sweeps(c: &mut Criterion) {
+    let mut g = c.benchmark_group("sweep");
+    g.sample_size(10);
+    g.measurement_time(Duration::from_secs(5));
+    for (name, study) in studies() {
+        let todo: Vec<_> = study.runs.iter().collect();
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            g.bench_function(format!("{name}/threads={threads}"), |b| {
+                b.iter(|| {
+                    pool.install(|| {
+                        let mut n = 0;
+                        run_ordered(&study, &todo, |rec| -> Result<(), ()> {
+                            black_box(rec);
+                            n += 1;
+                            Ok(())
+                        })
+                        .unwrap();
+                        assert_eq!(n, todo.len());
+                    })
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+fn analysis(c: &mut Criterion) {
+    let mut g = c.benchmark_group("analysis");
+    for name in ["L9", "L27"] {
+        let design = orthogonal::lookup(name).unwrap();
+        let names: Vec<String> = (1..=design.n_factors()).map(|j| format!("F{j}")).collect();
+        // Deterministic responses with factor effects and a little spread.
+        let responses: Vec<Vec<f64>> = design
+            .runs()
+            .enumerate()
+            .map(|(i, row)| {
+                let base: f64 = row.iter().enumerate().map(|(j, &l)| 0.1 * (j + 1) as f64 * l as f64).sum();
+                vec![1.0 + base, 1.05 + base + 0.01 * i as f64]
+            })
+            .collect();
+        g.bench_function(name, |b| {
+            b.iter(|| analyze(&design, &names, black_box(&responses), SnType::SmallerIsBetter).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, sweeps, analysis);
+criterion_main!(benches);
