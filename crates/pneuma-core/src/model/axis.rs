@@ -81,7 +81,7 @@ impl AxisModel {
     }
 
     /// R7: one-sided contact force at x = 0 and x = l, and dF/dx, dF/dv.
-    #[inline]
+    #[inline(always)]
     fn end_stop(&self, x: f64, v: f64) -> (f64, f64, f64) {
         let (k, c) = (self.stop_stiffness, self.stop_damping);
         if x < 0.0 {
@@ -94,7 +94,7 @@ impl AxisModel {
     }
 
     /// The commanded spool opening and d x_r / d x, with the voltage.
-    #[inline]
+    #[inline(always)]
     pub fn commanded_spool(&self, x: f64) -> (f64, f64, f64) {
         let valve = &self.cyl.valve;
         let (u, du_dx) = proportional_voltage(self.cyl.gain, self.reference, x, valve.max_voltage);
@@ -105,6 +105,29 @@ impl AxisModel {
     /// All rates of the axis at state `s`, with partial derivatives.
     #[inline]
     pub fn rates(&self, s: &AxisState) -> AxisRates {
+        self.eval(s)
+    }
+
+    /// The rates of the axis at `s` without partial derivatives (the rhs).
+    ///
+    /// The same code as [`AxisModel::rates`], inlined so that the compiler
+    /// drops every partial: the values are the same bits.
+    #[inline]
+    pub fn values(&self, s: &AxisState) -> AxisRates {
+        let r = self.eval(s);
+        AxisRates {
+            force: r.force,
+            dp1: r.dp1,
+            dp2: r.dp2,
+            air: r.air,
+            dxr: r.dxr,
+            voltage: r.voltage,
+            ..AxisRates::default()
+        }
+    }
+
+    #[inline(always)]
+    fn eval(&self, s: &AxisState) -> AxisRates {
         let c = &self.cyl;
         let (xr_cmd, dxr_cmd_dx, voltage) = self.commanded_spool(s.x);
         // Static spool: x_r follows the command and depends on x.

@@ -16,7 +16,7 @@ pub struct PressureRate {
 ///
 /// R4: the printed `R mdot` lacks the temperature; `r_t0` = R T0 restores it.
 /// `d_mdot_d_p` is the derivative of the inflow w.r.t. this pressure.
-#[inline]
+#[inline(always)]
 pub fn cap_side(
     kappa: f64,
     r_t0: f64,
@@ -41,7 +41,7 @@ pub fn cap_side(
 }
 
 /// Rod side: V2 = A2 (l + l0 - x), dP2/dt = kappa/V2 (-R T0 mdot_out + P2 A2 v).
-#[inline]
+#[inline(always)]
 pub fn rod_side(
     kappa: f64,
     r_t0: f64,

@@ -1,13 +1,13 @@
 //! Setpoint splitting and the proportional position loops (paper sec. IV).
 
 /// References (r_a, r_b) for the two axes: r_a = sigma r, r_b = (1 - sigma) r.
-#[inline]
+#[inline(always)]
 pub fn split_reference(r: f64, sigma: f64) -> (f64, f64) {
     (sigma * r, (1.0 - sigma) * r)
 }
 
 /// Coil voltage u = K (r - x) clamped to +-u_max (V), and du/dx (V/m).
-#[inline]
+#[inline(always)]
 pub fn proportional_voltage(gain: f64, reference: f64, x: f64, u_max: f64) -> (f64, f64) {
     let u = gain * (reference - x);
     if u > u_max {

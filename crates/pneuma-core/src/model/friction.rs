@@ -18,7 +18,7 @@ pub struct FrictionForce {
 /// R5a: the exponent is taken on |v|. R5b: s(v) = tanh(v / v_eps).
 /// R5c: seal term k_p (P1 - P2) as printed, or k_p |P1 - P2| s(v) when
 /// `seal_opposes_motion`.
-#[inline]
+#[inline(always)]
 pub fn friction(
     v: f64,
     p1: f64,
@@ -29,7 +29,13 @@ pub fn friction(
     let s = (v / f.sign_velocity).tanh();
     let ds = (1.0 - s * s) / f.sign_velocity;
     let ratio = v.abs() / f.stribeck_velocity;
-    let pow = ratio.powf(f.stribeck_exponent);
+    // delta = 1 (the paper's) is common: skip pow, whose result would be
+    // `ratio` to the bit anyway (x^1 is exact and pow is within 0.52 ulp).
+    let pow = if f.stribeck_exponent == 1.0 {
+        ratio
+    } else {
+        ratio.powf(f.stribeck_exponent)
+    };
     let decay = (-pow).exp();
     // d/dv of exp(-(|v|/v_s)^delta) = -delta (|v|/v_s)^(delta-1) sign(v)/v_s * decay.
     // At v = 0 the one-sided slopes differ in sign, but s(0) = 0 multiplies

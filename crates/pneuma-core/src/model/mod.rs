@@ -143,9 +143,10 @@ impl<const N: usize> PneumaticModel<N> {
 const COLS_A: [usize; 5] = [idx::X_A, idx::V_A, idx::P_A1, idx::P_A2, idx::XR_A];
 const COLS_B: [usize; 5] = [idx::X_B, idx::V_B, idx::P_B1, idx::P_B2, idx::XR_B];
 
-impl<const N: usize> OdeSystem<N> for PneumaticModel<N> {
-    fn rhs(&self, _t: f64, y: &SVector<f64, N>) -> SVector<f64, N> {
-        let (ra, rb) = self.axis_rates(y);
+impl<const N: usize> PneumaticModel<N> {
+    /// The state derivative from the axes' rates at `y`.
+    #[inline]
+    fn rhs_from(&self, y: &SVector<f64, N>, ra: &AxisRates, rb: &AxisRates) -> SVector<f64, N> {
         let (aa, ab) = self.accelerations(ra.force, rb.force);
         let mut d = SVector::zeros();
         d[idx::X_A] = y[idx::V_A];
@@ -165,15 +166,16 @@ impl<const N: usize> OdeSystem<N> for PneumaticModel<N> {
         d
     }
 
-    fn jacobian(&self, _t: f64, y: &SVector<f64, N>) -> SMatrix<f64, N, N> {
-        let (ra, rb) = self.axis_rates(y);
+    /// The Jacobian from the axes' rates and partials.
+    #[inline]
+    fn jacobian_from(&self, ra: &AxisRates, rb: &AxisRates) -> SMatrix<f64, N, N> {
         let mut j = SMatrix::<f64, N, N>::zeros();
         let n_local = if N == N_LAG { 5 } else { 4 };
         j[(idx::X_A, idx::V_A)] = 1.0;
         j[(idx::X_B, idx::V_B)] = 1.0;
         for (r, cols, rows) in [
-            (&ra, COLS_A, [idx::P_A1, idx::P_A2, idx::AIR_A, idx::XR_A]),
-            (&rb, COLS_B, [idx::P_B1, idx::P_B2, idx::AIR_B, idx::XR_B]),
+            (ra, COLS_A, [idx::P_A1, idx::P_A2, idx::AIR_A, idx::XR_A]),
+            (rb, COLS_B, [idx::P_B1, idx::P_B2, idx::AIR_B, idx::XR_B]),
         ] {
             for k in 0..n_local {
                 j[(rows[0], cols[k])] = r.j_dp1[k];
@@ -198,6 +200,24 @@ impl<const N: usize> OdeSystem<N> for PneumaticModel<N> {
             j[(idx::V_B, COLS_B[k])] += dab_dfb * rb.j_force[k];
         }
         j
+    }
+}
+
+impl<const N: usize> OdeSystem<N> for PneumaticModel<N> {
+    fn rhs(&self, _t: f64, y: &SVector<f64, N>) -> SVector<f64, N> {
+        let (sa, sb) = Self::axis_states(y);
+        let (ra, rb) = (self.a.values(&sa), self.b.values(&sb));
+        self.rhs_from(y, &ra, &rb)
+    }
+
+    fn jacobian(&self, _t: f64, y: &SVector<f64, N>) -> SMatrix<f64, N, N> {
+        let (ra, rb) = self.axis_rates(y);
+        self.jacobian_from(&ra, &rb)
+    }
+
+    fn rhs_and_jacobian(&self, _t: f64, y: &SVector<f64, N>) -> (SVector<f64, N>, SMatrix<f64, N, N>) {
+        let (ra, rb) = self.axis_rates(y);
+        (self.rhs_from(y, &ra, &rb), self.jacobian_from(&ra, &rb))
     }
 
     /// Volumes and pressures must stay positive (a run leaving this domain

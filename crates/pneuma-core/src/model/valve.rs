@@ -17,7 +17,7 @@ pub struct Flow {
 ///
 /// R1: above `r_lam` the sqrt law is replaced by its secant to zero, so the
 /// slope stays bounded as the pressure drop vanishes.
-#[inline]
+#[inline(always)]
 pub fn flow_function(r: f64, b: f64, r_lam: f64) -> (f64, f64) {
     if r <= b {
         (1.0, 0.0)
@@ -34,7 +34,7 @@ pub fn flow_function(r: f64, b: f64, r_lam: f64) -> (f64, f64) {
 
 /// Flow from upstream `pu` to downstream `pd` (pu >= pd), kg/s:
 /// q = C rho0 Pu phi(Pd / Pu), with derivatives w.r.t. (pu, pd).
-#[inline]
+#[inline(always)]
 fn forward_flow(c_rho: f64, pu: f64, pd: f64, b: f64, r_lam: f64) -> Flow {
     let r = pd / pu;
     let (phi, dphi) = flow_function(r, b, r_lam);
@@ -47,7 +47,7 @@ fn forward_flow(c_rho: f64, pu: f64, pd: f64, b: f64, r_lam: f64) -> Flow {
 
 /// Signed flow Q(Pi, Pj) from i to j: reverses with the pressures and never
 /// takes the root of a negative. `c_rho` = C * rho0 (kg/(s Pa)).
-#[inline]
+#[inline(always)]
 pub fn signed_flow(c_rho: f64, pi: f64, pj: f64, b: f64, r_lam: f64) -> Flow {
     if pi >= pj {
         forward_flow(c_rho, pi, pj, b, r_lam)
@@ -64,7 +64,7 @@ pub fn signed_flow(c_rho: f64, pi: f64, pj: f64, b: f64, r_lam: f64) -> Flow {
 /// R3: commanded spool opening x_r in [-1, 1] from the coil voltage u (V),
 /// with its derivative d x_r / d u (1/V). Zero inside the dead band, then
 /// linear to full opening at u_max.
-#[inline]
+#[inline(always)]
 pub fn spool_opening(u: f64, valve: &Valve) -> (f64, f64) {
     let span = valve.max_voltage - valve.dead_band;
     let mag = u.abs() - valve.dead_band;
@@ -98,7 +98,7 @@ pub struct ChamberFlows {
 
 /// R2: the 5/3 valve connects chamber 1 to supply and chamber 2 to exhaust
 /// for x_r > 0, the reverse for x_r < 0; never both sides at once.
-#[inline]
+#[inline(always)]
 pub fn chamber_flows(
     xr: f64,
     p1: f64,

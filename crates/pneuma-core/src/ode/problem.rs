@@ -13,6 +13,13 @@ pub trait OdeSystem<const N: usize> {
     /// The Jacobian df/dy at (t, y).
     fn jacobian(&self, t: f64, y: &SVector<f64, N>) -> SMatrix<f64, N, N>;
 
+    /// f(t, y) and df/dy(t, y) together. Implement it when the two share
+    /// work (the default evaluates them separately); the results must equal
+    /// those of [`OdeSystem::rhs`] and [`OdeSystem::jacobian`].
+    fn rhs_and_jacobian(&self, t: f64, y: &SVector<f64, N>) -> (SVector<f64, N>, SMatrix<f64, N, N>) {
+        (self.rhs(t, y), self.jacobian(t, y))
+    }
+
     /// df/dt at (t, y); zero for autonomous systems (the default).
     fn time_derivative(&self, _t: f64, _y: &SVector<f64, N>) -> SVector<f64, N> {
         SVector::zeros()

@@ -9,6 +9,7 @@
 use nalgebra::{Const, DimMin, SMatrix, SVector};
 
 use super::dense::{DenseStep, DENSE_TERMS};
+use super::linear::{Structure, StructuredLu};
 use super::problem::OdeSystem;
 use super::tableau::{RosenbrockTableau, RODAS4};
 
@@ -63,16 +64,27 @@ pub fn rosenbrock_step<const N: usize, const S: usize, Sys: OdeSystem<N>>(
 where
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
+    let structure = Structure::detect(jac);
+    rosenbrock_step_structured(tab, system, t, y, f0, jac, &structure, ft, h)
+}
+
+/// [`rosenbrock_step`] with the Jacobian's [`Structure`] already known
+/// (the driver detects it once per Jacobian, not once per trial step).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn rosenbrock_step_structured<const N: usize, const S: usize, Sys: OdeSystem<N>>(
+    tab: &RosenbrockTableau<S>,
+    system: &Sys,
+    t: f64,
+    y: &SVector<f64, N>,
+    f0: &SVector<f64, N>,
+    jac: &SMatrix<f64, N, N>,
+    structure: &Structure<N>,
+    ft: &SVector<f64, N>,
+    h: f64,
+) -> Option<RosenbrockStep<N>> {
     // W = I/(γh) − J, factorised once for all stages (on the stack).
-    let mut w = -jac;
-    let diag = 1.0 / (tab.gamma * h);
-    for i in 0..N {
-        w[(i, i)] += diag;
-    }
-    let lu = w.lu();
-    if !lu.is_invertible() {
-        return None;
-    }
+    let lu = StructuredLu::factor(jac, 1.0 / (tab.gamma * h), structure)?;
     let inv_h = 1.0 / h;
     let has_ft = ft.iter().any(|&v| v != 0.0);
     let mut u = [SVector::<f64, N>::zeros(); S];

@@ -11,7 +11,9 @@ use super::dopri5::dopri5_step;
 use super::error::SolverError;
 use super::options::{Method, SolverOptions, Stats};
 use super::problem::OdeSystem;
-use super::rosenbrock::rodas4_step;
+use super::linear::Structure;
+use super::rosenbrock::rosenbrock_step_structured;
+use super::tableau::RODAS4;
 
 /// Which kind of failure made the last reduction of h.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -41,6 +43,8 @@ pub struct Solver<'a, const N: usize, S: OdeSystem<N>> {
     /// ∂f/∂y and ∂f/∂t at (t, y), valid if `jac_valid` (Rodas4 only).
     jac: SMatrix<f64, N, N>,
     ft: SVector<f64, N>,
+    /// Block structure of `jac` (valid with it).
+    structure: Structure<N>,
     jac_valid: bool,
     /// Step size to try next.
     h: f64,
@@ -112,6 +116,7 @@ where
             f_valid: true,
             jac: SMatrix::zeros(),
             ft: SVector::zeros(),
+            structure: Structure::dense(),
             jac_valid: false,
             h: h.min(options.h_max),
             controller: method.controller(),
@@ -162,6 +167,15 @@ where
         &self.last
     }
 
+    /// Stores ∂f/∂y at (t, y) with its structure, and ∂f/∂t.
+    fn set_jacobian(&mut self, jac: SMatrix<f64, N, N>) {
+        self.jac = jac;
+        self.structure = Structure::detect(&self.jac);
+        self.ft = self.system.time_derivative(self.t, &self.y);
+        self.stats.jacobian_evals += 1;
+        self.jac_valid = true;
+    }
+
     fn error(&self, failure: Failure, h: f64) -> SolverError {
         let (t, y) = (self.t, self.y.iter().copied().collect());
         match failure {
@@ -180,7 +194,14 @@ where
             return Ok(None);
         }
         if !self.f_valid {
-            self.f = self.system.rhs(self.t, &self.y);
+            if self.method == Method::Rodas4 && !self.jac_valid {
+                // Both are needed at the same point: one fused evaluation.
+                let (f, jac) = self.system.rhs_and_jacobian(self.t, &self.y);
+                self.f = f;
+                self.set_jacobian(jac);
+            } else {
+                self.f = self.system.rhs(self.t, &self.y);
+            }
             self.stats.rhs_evals += 1;
             self.f_valid = true;
             if !self.f.iter().all(|v| v.is_finite()) {
@@ -217,18 +238,18 @@ where
                 }
                 Method::Rodas4 => {
                     if !self.jac_valid {
-                        self.jac = self.system.jacobian(self.t, &self.y);
-                        self.ft = self.system.time_derivative(self.t, &self.y);
-                        self.stats.jacobian_evals += 1;
-                        self.jac_valid = true;
+                        let jac = self.system.jacobian(self.t, &self.y);
+                        self.set_jacobian(jac);
                     }
                     self.stats.lu_decompositions += 1;
-                    match rodas4_step(
+                    match rosenbrock_step_structured(
+                        &RODAS4,
                         self.system,
                         self.t,
                         &self.y,
                         &self.f,
                         &self.jac,
+                        &self.structure,
                         &self.ft,
                         h,
                     ) {

@@ -1,0 +1,342 @@
+//! The linear algebra of a Rosenbrock step: LU of W = d I − J that uses the
+//! structure of the Jacobian J.
+//!
+//! Two structures are common in simulation models and cost nothing to
+//! detect from the values of J:
+//!
+//! - **Quadratures**: a component that no rate depends on (its column of J
+//!   is zero), such as an accumulated air mass. Its column of W is d e_q,
+//!   so W is block triangular: the other components are solved without it,
+//!   then u_q = (r_q + Σ_k J_qk u_k) / d.
+//! - **Uncoupled blocks**: the remaining components split into groups with
+//!   no Jacobian entry between groups (two mechanically independent axes).
+//!   W is then block diagonal and each block is factorised on its own:
+//!   two 4×4 LUs cost an eighth of one 8×8.
+//!
+//! Within a block the factorisation is Gaussian elimination with partial
+//! pivoting (the pivots a dense LU of the whole matrix would choose, since
+//! the other blocks' rows are zero in the pivot column). A coupled J simply
+//! gives one block: the dense path.
+//!
+//! Everything lives on the stack in fixed-size arrays; nothing allocates.
+
+use nalgebra::{SMatrix, SVector};
+
+/// Which components form which block, derived from the non-zeros of J.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Structure<const N: usize> {
+    /// Component indices: the blocks one after another, then quadratures.
+    order: [usize; N],
+    /// End (exclusive, into `order`) of each block; `n_blocks` are used.
+    block_end: [usize; N],
+    n_blocks: usize,
+    /// `order[n_core..]` are the quadrature components.
+    n_core: usize,
+}
+
+impl<const N: usize> Structure<N> {
+    /// One dense block of all components (no structure used).
+    pub fn dense() -> Self {
+        let mut block_end = [0; N];
+        if N > 0 {
+            block_end[0] = N;
+        }
+        Self {
+            order: std::array::from_fn(|i| i),
+            block_end,
+            n_blocks: usize::from(N > 0),
+            n_core: N,
+        }
+    }
+
+    /// The structure of the Jacobian `jac` (exact zeros only).
+    pub fn detect(jac: &SMatrix<f64, N, N>) -> Self {
+        if N > 64 {
+            return Self::dense();
+        }
+        // Bit i of cols[j]: J[i][j] != 0.
+        let mut cols = [0u64; N];
+        for (j, c) in cols.iter_mut().enumerate() {
+            for (i, &v) in jac.column(j).iter().enumerate() {
+                *c |= u64::from(v != 0.0) << i;
+            }
+        }
+        Self::from_pattern(&cols)
+    }
+
+    /// The structure from the column bit masks of the non-zeros of J.
+    fn from_pattern(cols: &[u64; N]) -> Self {
+        // Quadratures: zero columns.
+        let mut quad = 0u64;
+        for (j, &c) in cols.iter().enumerate() {
+            quad |= u64::from(c == 0) << j;
+        }
+        // Symmetric adjacency among the other components.
+        let mut adj = [0u64; N];
+        for (j, &c) in cols.iter().enumerate() {
+            if quad >> j & 1 == 1 {
+                continue;
+            }
+            let c = c & !quad;
+            adj[j] |= c;
+            let mut m = c;
+            while m != 0 {
+                let i = m.trailing_zeros() as usize;
+                adj[i] |= 1 << j;
+                m &= m - 1;
+            }
+        }
+        let mut s = Self {
+            order: [0; N],
+            block_end: [0; N],
+            n_blocks: 0,
+            n_core: 0,
+        };
+        let all = if N == 64 { u64::MAX } else { (1u64 << N) - 1 };
+        let mut left = all & !quad;
+        let mut n = 0;
+        // Blocks in the order of their smallest component, each in
+        // increasing index order.
+        while left != 0 {
+            let r = left.trailing_zeros() as usize;
+            let mut block = 1u64 << r;
+            let mut frontier = block;
+            while frontier != 0 {
+                let i = frontier.trailing_zeros() as usize;
+                frontier &= frontier - 1;
+                let new = adj[i] & left & !block;
+                block |= new;
+                frontier |= new;
+            }
+            left &= !block;
+            let mut m = block;
+            while m != 0 {
+                s.order[n] = m.trailing_zeros() as usize;
+                n += 1;
+                m &= m - 1;
+            }
+            s.block_end[s.n_blocks] = n;
+            s.n_blocks += 1;
+        }
+        s.n_core = n;
+        let mut m = quad;
+        while m != 0 {
+            s.order[n] = m.trailing_zeros() as usize;
+            n += 1;
+            m &= m - 1;
+        }
+        debug_assert_eq!(n, N);
+        s
+    }
+
+    /// Number of blocks and of quadrature components.
+    pub fn shape(&self) -> (usize, usize) {
+        (self.n_blocks, N - self.n_core)
+    }
+}
+
+/// LU factors of W = d I − J in the permuted order of a [`Structure`].
+#[derive(Clone, Copy, Debug)]
+pub struct StructuredLu<const N: usize> {
+    structure: Structure<N>,
+    /// 1 / d, for the quadratures.
+    inv_d: f64,
+    /// Block-diagonal LU factors (unit lower L below the diagonal, U on and
+    /// above), in `structure.order` coordinates.
+    lu: [[f64; N]; N],
+    /// Row interchanges of partial pivoting: at step k, rows k and piv[k].
+    piv: [usize; N],
+    /// 1 / U_kk: the back substitution multiplies (a division is a long
+    /// serial latency in a chain of eight).
+    inv_diag: [f64; N],
+    /// Rows of J of the quadratures against the core components, in
+    /// permuted coordinates: `quad_rows[q - n_core][k]`.
+    quad_rows: [[f64; N]; N],
+}
+
+impl<const N: usize> StructuredLu<N> {
+    /// Factorises d I − `jac` with `structure` (which must be that of `jac`
+    /// or coarser); None if W is singular.
+    pub fn factor(jac: &SMatrix<f64, N, N>, d: f64, structure: &Structure<N>) -> Option<Self> {
+        let s = structure;
+        let mut lu = [[0.0; N]; N];
+        let mut piv = [0; N];
+        let mut inv_diag = [0.0; N];
+        let mut start = 0;
+        for b in 0..s.n_blocks {
+            let end = s.block_end[b];
+            for r in start..end {
+                let gi = s.order[r];
+                for c in start..end {
+                    let gj = s.order[c];
+                    let w = -jac[(gi, gj)];
+                    lu[r][c] = if r == c { w + d } else { w };
+                }
+            }
+            // Gaussian elimination with partial pivoting on [start, end).
+            for k in start..end {
+                let mut p = k;
+                let mut best = lu[k][k].abs();
+                for (r, row) in lu.iter().enumerate().take(end).skip(k + 1) {
+                    let v = row[k].abs();
+                    if v > best {
+                        best = v;
+                        p = r;
+                    }
+                }
+                piv[k] = p;
+                // Exact zero only: a NaN pivot goes on, and the non-finite
+                // step is reported as such by the driver.
+                if best == 0.0 {
+                    return None;
+                }
+                if p != k {
+                    lu.swap(p, k);
+                }
+                let inv = 1.0 / lu[k][k];
+                inv_diag[k] = inv;
+                let (top, bottom) = lu.split_at_mut(k + 1);
+                let pivot_row = &top[k];
+                for row in bottom.iter_mut().take(end - k - 1) {
+                    let m = row[k] * inv;
+                    row[k] = m;
+                    if m != 0.0 {
+                        for c in k + 1..end {
+                            row[c] -= m * pivot_row[c];
+                        }
+                    }
+                }
+            }
+            start = end;
+        }
+        let mut quad_rows = [[0.0; N]; N];
+        for q in s.n_core..N {
+            let gi = s.order[q];
+            for k in 0..s.n_core {
+                quad_rows[q - s.n_core][k] = jac[(gi, s.order[k])];
+            }
+        }
+        Some(Self {
+            structure: *s,
+            inv_d: 1.0 / d,
+            lu,
+            piv,
+            inv_diag,
+            quad_rows,
+        })
+    }
+
+    /// Solves W u = r in place.
+    #[inline]
+    pub fn solve_mut(&self, r: &mut SVector<f64, N>) {
+        let s = &self.structure;
+        let mut x = [0.0; N];
+        for (xi, &gi) in x.iter_mut().zip(&s.order) {
+            *xi = r[gi];
+        }
+        let mut start = 0;
+        for b in 0..s.n_blocks {
+            let end = s.block_end[b];
+            // The row interchanges (whole rows were swapped, L included),
+            // then the unit lower factor.
+            for k in start..end {
+                let p = self.piv[k];
+                if p != k {
+                    x.swap(p, k);
+                }
+            }
+            for k in start..end {
+                let xk = x[k];
+                if xk != 0.0 {
+                    for i in k + 1..end {
+                        x[i] -= self.lu[i][k] * xk;
+                    }
+                }
+            }
+            // Backward: the upper factor.
+            for k in (start..end).rev() {
+                let row = &self.lu[k];
+                let mut v = x[k];
+                for c in k + 1..end {
+                    v -= row[c] * x[c];
+                }
+                x[k] = v * self.inv_diag[k];
+            }
+            start = end;
+        }
+        for q in s.n_core..N {
+            let row = &self.quad_rows[q - s.n_core];
+            let mut v = x[q];
+            for k in 0..s.n_core {
+                v += row[k] * x[k];
+            }
+            x[q] = v * self.inv_d;
+        }
+        for (xi, &gi) in x.iter().zip(&s.order) {
+            r[gi] = *xi;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    type M6 = SMatrix<f64, 6, 6>;
+
+    /// Two uncoupled 2×2 blocks interleaved (0,2) and (1,4), component 3
+    /// coupled into block (0,2), component 5 a quadrature of 0 and 1.
+    fn structured() -> M6 {
+        let mut j = M6::zeros();
+        j[(0, 0)] = -3.0;
+        j[(0, 2)] = 2.0;
+        j[(2, 0)] = 1.5;
+        j[(2, 2)] = -7.0;
+        j[(1, 1)] = 0.5;
+        j[(1, 4)] = -4.0;
+        j[(4, 1)] = 9.0;
+        j[(3, 0)] = 1.0;
+        j[(0, 3)] = -2.0;
+        j[(5, 0)] = 0.3;
+        j[(5, 1)] = -0.7;
+        j
+    }
+
+    #[test]
+    fn detects_blocks_and_quadratures() {
+        let s = Structure::detect(&structured());
+        assert_eq!(s.shape(), (2, 1));
+        assert_eq!(&s.order[..], &[0, 2, 3, 1, 4, 5]);
+        let dense = Structure::<6>::detect(&M6::repeat(1.0));
+        assert_eq!(dense.shape(), (1, 0));
+        assert_eq!(Structure::<6>::detect(&M6::zeros()).shape(), (0, 6));
+    }
+
+    #[test]
+    fn solves_like_a_dense_lu() {
+        let j = structured();
+        for d in [1e-3, 0.7, 50.0] {
+            let mut w = -j;
+            for i in 0..6 {
+                w[(i, i)] += d;
+            }
+            let r = SVector::<f64, 6>::from_fn(|i, _| (i as f64 + 1.0) * 0.37 - 1.0);
+            let expect = w.lu().solve(&r).unwrap();
+            for s in [Structure::detect(&j), Structure::dense()] {
+                let lu = StructuredLu::factor(&j, d, &s).unwrap();
+                let mut u = r;
+                lu.solve_mut(&mut u);
+                assert!((u - expect).norm() <= 1e-12 * expect.norm(), "{d}: {u} {expect}");
+                assert!((w * u - r).norm() <= 1e-12 * r.norm());
+            }
+        }
+    }
+
+    #[test]
+    fn singular_is_none() {
+        // d I − J with J = d I in one block.
+        let j = SMatrix::<f64, 3, 3>::from_diagonal_element(2.0);
+        assert!(StructuredLu::factor(&j, 2.0, &Structure::detect(&j)).is_none());
+        assert!(StructuredLu::factor(&j, 2.0, &Structure::dense()).is_none());
+    }
+}
