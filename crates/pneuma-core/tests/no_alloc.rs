@@ -1,0 +1,89 @@
+//! The integrator loop allocates nothing: once a `Solver` is built, its
+//! `step()` calls (accepted and rejected trial steps, LU factorisations,
+//! dense output) touch no heap. A counting global allocator checks it.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use pneuma_core::model::{absolute_tolerances, PneumaticModel, N_LAG, N_STATIC};
+use pneuma_core::ode::{Method, Solver, SolverOptions};
+use pneuma_core::{Params, Profile};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Steps a built solver `steps` times (or to t_end) and returns the
+/// allocations counted meanwhile and the steps taken.
+fn allocations_while_stepping<const N: usize>(p: &Params, method: Method, t_end: f64, steps: usize) -> (usize, usize)
+where
+    nalgebra::Const<N>: nalgebra::DimMin<nalgebra::Const<N>, Output = nalgebra::Const<N>>,
+{
+    let model = PneumaticModel::<N>::new(p);
+    let options = SolverOptions::new(p.simulation.rtol, absolute_tolerances::<N>(p.simulation.atol_position))
+        .with_max_steps(10_000_000);
+    let mut solver = Solver::new(method, &model, 0.0, model.initial_state(), t_end, &options).unwrap();
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let mut taken = 0;
+    for _ in 0..steps {
+        match solver.step().unwrap() {
+            Some(s) => {
+                std::hint::black_box(s);
+                taken += 1;
+            }
+            None => break,
+        }
+    }
+    (ALLOCATIONS.load(Ordering::SeqCst) - before, taken)
+}
+
+// One test function: the counter is global, so parallel tests would
+// count each other's allocations.
+#[test]
+fn solver_steps_allocate_nothing() {
+    // The counter is live.
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    std::hint::black_box(vec![0u8; 16]);
+    assert!(ALLOCATIONS.load(Ordering::SeqCst) > before);
+    let paper = Params { profile: Profile::Paper, ..Params::default() };
+    let physical = Params { profile: Profile::Physical, ..Params::default() };
+    // The whole paper run with Rodas4 (463 steps, rejections included).
+    let (allocs, taken) = allocations_while_stepping::<N_STATIC>(&paper, Method::Rodas4, 5.0, 100_000);
+    assert!(taken > 400, "{taken} steps");
+    assert_eq!(allocs, 0, "Rodas4 paper: {allocs} allocations in {taken} steps");
+    let (allocs, taken) = allocations_while_stepping::<N_STATIC>(&physical, Method::Rodas4, 5.0, 100_000);
+    assert!(taken > 50);
+    assert_eq!(allocs, 0, "Rodas4 physical: {allocs} allocations in {taken} steps");
+    // DOPRI5: a few thousand steps of the stiff start.
+    let (allocs, taken) = allocations_while_stepping::<N_STATIC>(&paper, Method::Dopri5, 5.0, 5_000);
+    assert_eq!(taken, 5_000);
+    assert_eq!(allocs, 0, "DOPRI5: {allocs} allocations in {taken} steps");
+    // The 12-state model with spool lag.
+    let mut lag = paper.clone();
+    lag.cylinder_a.valve.time_constant = 2e-3;
+    lag.cylinder_b.valve.time_constant = 2e-3;
+    let (allocs, taken) = allocations_while_stepping::<N_LAG>(&lag, Method::Rodas4, 1.0, 100_000);
+    assert!(taken > 10);
+    assert_eq!(allocs, 0, "Rodas4 with spool lag: {allocs} allocations in {taken} steps");
+}
