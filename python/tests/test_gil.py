@@ -5,8 +5,12 @@ other.
 Timing test (the only one): each sweep uses a one-thread rayon pool, so on
 the 2-core machine the concurrent pair should take about half the time of
 the sequential pair (ratio ~0.5-0.6); the bound 0.8 leaves a generous
-margin for a loaded machine, and the measurement is tried up to three
+margin for a loaded machine, and the measurement is tried up to four
 times (a machine shared with compilers can starve one thread for a while).
+Around each try a sweep in a 2-thread rayon pool is timed against one in a
+1-thread pool (no Python threads, so no GIL): if the machine never gave a
+second core, the test skips instead of failing (see the test's comment);
+the load-independent test below still checks the GIL release.
 The study is the 81-run full factorial of studies/full-factorial.toml with
 its full-grid check off and an outer array of 3 x 3 supply pressures
 (729 simulations, about a second per sweep on one core).
@@ -83,27 +87,32 @@ def test_two_threads_run_concurrently(root):
     assert s.n_runs == 81 and s.noise_conditions == 9
     pneuma.sweep(s, threads=1)  # warm up
     tries = []
-    for _ in range(3):
+    for _ in range(4):
+        before = rust_two_thread_ratio(s)
         sequential, concurrent = measure(s)
+        after = rust_two_thread_ratio(s)
         ratio = concurrent / sequential
-        machine = rust_two_thread_ratio(s)
-        tries.append((round(sequential, 2), round(concurrent, 2), round(ratio, 2), round(machine, 2)))
+        tries.append(
+            (round(sequential, 2), round(concurrent, 2), round(ratio, 2), round(before, 2), round(after, 2))
+        )
         print(
-            f"GIL: sequential {sequential:.2f} s, concurrent {concurrent:.2f} s, "
-            f"ratio {ratio:.2f} (2-thread rayon pool vs 1: {machine:.2f})"
+            f"GIL: sequential {sequential:.2f} s, concurrent {concurrent:.2f} s, ratio {ratio:.2f} "
+            f"(2-thread rayon pool vs 1, before/after: {before:.2f}/{after:.2f})"
         )
         if ratio < 0.8:
             return
     # With the GIL held the Python threads would run one after the other
-    # while a 2-thread rayon pool still ran twice as fast: that is a failure.
-    # Only when the machine itself gives no second core (other processes
-    # busy) does the measurement say nothing.
-    if min(t[3] for t in tries) >= 0.75:
+    # while a 2-thread rayon pool still ran about twice as fast: a try on a
+    # quiet machine (the pool fast both before and after) that shows no
+    # speed-up is a failure. When no try found the machine quiet (other
+    # processes had the second core), the measurement says nothing.
+    quiet = [t for t in tries if max(t[3], t[4]) < 0.75]
+    if not quiet:
         pytest.skip(
-            f"machine too busy to measure: a 2-thread rayon pool is not faster than 1 "
-            f"(sequential, concurrent, ratio, pool ratio per try: {tries})"
+            "machine too busy to measure: a 2-thread rayon pool was not clearly faster "
+            f"than 1 around any try (sequential, concurrent, ratio, pool before, after): {tries}"
         )
-    assert ratio < 0.8, tries
+    assert min(t[2] for t in quiet) < 0.8, tries
 
 
 def test_python_keeps_running_during_a_sweep(root):
