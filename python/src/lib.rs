@@ -39,7 +39,10 @@ pyo3::create_exception!(
 
 /// Every error of the edge, mapped to a Python exception in one place.
 enum Error {
-    Config { message: String, key: Option<String> },
+    Config {
+        message: String,
+        key: Option<String>,
+    },
     Solver(String),
 }
 
@@ -104,7 +107,11 @@ type Result<T, E = Error> = std::result::Result<T, E>;
 
 fn wrong_type(key: &str, reason: String) -> Error {
     CoreConfigError::WrongType {
-        key: if key.is_empty() { ".".into() } else { key.into() },
+        key: if key.is_empty() {
+            ".".into()
+        } else {
+            key.into()
+        },
         reason,
     }
     .into()
@@ -141,7 +148,11 @@ fn to_toml(obj: &Bound<'_, PyAny>, key: &str) -> Result<Value> {
     }
     if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
         let mut items = Vec::new();
-        for (i, item) in obj.try_iter().map_err(|e| wrong_type(key, e.to_string()))?.enumerate() {
+        for (i, item) in obj
+            .try_iter()
+            .map_err(|e| wrong_type(key, e.to_string()))?
+            .enumerate()
+        {
             let item = item.map_err(|e| wrong_type(key, e.to_string()))?;
             items.push(to_toml(&item, &format!("{key}[{i}]"))?);
         }
@@ -416,7 +427,9 @@ impl Study {
             .map_err(|e| Error::input(format!("the study cannot be written as TOML: {e}")))?;
         let dir = absolute(&dir.unwrap_or_else(|| PathBuf::from(".")));
         let d = dir.clone();
-        let inner = py.detach(move || CoreStudy::from_table(table, &d)).map_err(Error::from)?;
+        let inner = py
+            .detach(move || CoreStudy::from_table(table, &d))
+            .map_err(Error::from)?;
         Ok(Study {
             inner: Arc::new(inner),
             text,
@@ -464,7 +477,12 @@ impl Study {
 
     #[getter]
     fn factors(&self) -> Vec<String> {
-        self.inner.file.factors.iter().map(|f| f.name.clone()).collect()
+        self.inner
+            .file
+            .factors
+            .iter()
+            .map(|f| f.name.clone())
+            .collect()
     }
 
     /// The study as TOML text.
@@ -546,7 +564,11 @@ impl PySweepResult {
     }
 }
 
-fn sweep_output(py: Python<'_>, study: &CoreStudy, result: &SweepResult) -> PyResult<PySweepResult> {
+fn sweep_output(
+    py: Python<'_>,
+    study: &CoreStudy,
+    result: &SweepResult,
+) -> PyResult<PySweepResult> {
     let header = store::header(study);
     let rows: Vec<Vec<String>> = result
         .records
@@ -686,8 +708,11 @@ fn analyze<'py>(
     sn: &str,
     factors: Option<Vec<String>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let sn: SnType = sn.parse().map_err(|e: pneuma_doe::analysis::AnalysisError| Error::input(e.to_string()))?;
-    let array = orthogonal::lookup(design).map_err(|e| Error::input(format!("design {design}: {e}")))?;
+    let sn: SnType = sn
+        .parse()
+        .map_err(|e: pneuma_doe::analysis::AnalysisError| Error::input(e.to_string()))?;
+    let array =
+        orthogonal::lookup(design).map_err(|e| Error::input(format!("design {design}: {e}")))?;
     let ys: Vec<Vec<f64>> = extract_responses(responses)?
         .into_iter()
         .filter(|r| !r.is_empty())
