@@ -246,6 +246,26 @@ impl Study {
         let base_params = config::params_from_table(&base).map_err(|e| prefix_key(e, "base"))?;
 
         let lhs = s.design.eq_ignore_ascii_case("lhs");
+        // Keys that the chosen design would ignore are mistakes, not no-ops.
+        if !lhs && (s.samples.is_some() || s.seed.is_some()) {
+            let key = if s.samples.is_some() {
+                "study.samples"
+            } else {
+                "study.seed"
+            };
+            return Err(bad(
+                key,
+                "",
+                format!("only an lhs design takes it (design is `{}`)", s.design),
+            ));
+        }
+        if !s.design.eq_ignore_ascii_case("csv") && s.path.is_some() {
+            return Err(bad(
+                "study.path",
+                "",
+                format!("only a csv design takes it (design is `{}`)", s.design),
+            ));
+        }
         let factors = check_factors(&file.factors, "factor", lhs)?;
         let noise = check_factors(&file.noise, "noise", false)?;
         if file.factors.is_empty() {
@@ -499,10 +519,30 @@ fn check_factors(
                 return Err(bad(key("parameters"), p, "is not a numeric parameter"));
             }
         }
+        if sampled && !f.levels.is_empty() && f.min.is_some() && f.max.is_some() {
+            return Err(bad(
+                key("levels"),
+                "",
+                "an lhs factor is sampled between `min` and `max`, not at levels",
+            ));
+        }
+        if !sampled && (f.min.is_some() || f.max.is_some()) {
+            return Err(bad(
+                key("min"),
+                "",
+                "only lhs factors take `min` and `max`; give `levels`",
+            ));
+        }
         if sampled {
             let (lo, hi) = match (&f.min, &f.max) {
                 (Some(a), Some(b)) => (a.to_vec(), b.to_vec()),
-                _ => return Err(bad(key("min"), "", "an lhs factor needs `min` and `max`")),
+                _ => {
+                    return Err(bad(
+                        key("min"),
+                        "",
+                        "an lhs factor needs `min` and `max` (it is sampled, not levelled)",
+                    ))
+                }
             };
             if lo.len() != paths.len() || hi.len() != paths.len() {
                 return Err(bad(
