@@ -329,7 +329,7 @@ pub fn report(study: &Study, result: &SweepResult) -> String {
     if let Some(fc) = &result.full_check {
         let _ = writeln!(
             out,
-            "Full grid ({} designs, {} failed): the best is {:?} with response {}; the array's optimum ranks {} with response {}. The array {} the best design{}.\n",
+            "Full grid ({} designs, {} failed): the best is {:?} with response {}; the optimum of the response tables ranks {} with response {}. The design's analysis {} the best design{}.\n",
             fc.runs,
             fc.failed_runs,
             fc.best_levels,

@@ -230,7 +230,7 @@ pub fn finish(
         }
     });
     let full_check = match (&analysis, check_full) {
-        (Some(a), true) => Some(full_grid(study, a, tol)),
+        (Some(a), true) => Some(full_grid(study, a, tol, &records)),
         _ => None,
     };
     Ok(SweepResult {
@@ -261,7 +261,13 @@ fn measured_means(study: &Study, records: &[RunRecord], means: &[Option<f64>]) -
     records
         .iter()
         .zip(means)
-        .map(|(r, m)| m.filter(|_| r.sims.iter().all(|s| response(study, s).1 == Treatment::Measured)))
+        .map(|(r, m)| {
+            m.filter(|_| {
+                r.sims
+                    .iter()
+                    .all(|s| response(study, s).1 == Treatment::Measured)
+            })
+        })
         .collect()
 }
 
@@ -291,7 +297,9 @@ fn ties(values: &[Option<f64>], tol: f64) -> Vec<Vec<usize>> {
 }
 
 /// Simulates every level combination (in parallel) and ranks them by S/N.
-fn full_grid(study: &Study, a: &Analysis, tol: f64) -> FullCheck {
+/// When the study's own design already is that grid, its records are used
+/// instead of simulating everything again.
+fn full_grid(study: &Study, a: &Analysis, tol: f64, design_records: &[RunRecord]) -> FullCheck {
     let counts: Vec<usize> = study.file.factors.iter().map(|f| f.levels.len()).collect();
     let Ok(grid) = design::full_factorial(&counts) else {
         return FullCheck {
@@ -315,12 +323,17 @@ fn full_grid(study: &Study, a: &Analysis, tol: f64) -> FullCheck {
             settings: study.settings_at_levels(row),
         })
         .collect();
-    let refs: Vec<&crate::study::RunSpec> = specs.iter().collect();
+    let same_grid = study.design.as_ref().is_some_and(|d| d.to_rows() == grid.to_rows()) && design_records.len() == specs.len();
     let mut recs = Vec::with_capacity(specs.len());
-    let _ = run_ordered(study, &refs, |r| -> Result<(), ()> {
-        recs.push(r);
-        Ok(())
-    });
+    if same_grid {
+        recs.extend(design_records.iter().cloned());
+    } else {
+        let refs: Vec<&crate::study::RunSpec> = specs.iter().collect();
+        let _ = run_ordered(study, &refs, |r| -> Result<(), ()> {
+            recs.push(r);
+            Ok(())
+        });
+    }
     let sn_type = study.file.response.sn;
     let scored: Vec<(Vec<usize>, Option<f64>, Option<f64>)> = recs
         .iter()
