@@ -2,7 +2,7 @@
 //! sink in run order as soon as each is ready, so a store can write them
 //! while later runs are still computing.
 
-use crate::study::{metric_value, RunSpec, Study};
+use crate::study::{RunSpec, Study};
 use pneuma_core::{simulate, Metrics, Run};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -55,6 +55,20 @@ pub fn metric_columns() -> Vec<String> {
     crate::study::metric_names()
 }
 
+/// The values of `columns` as [`crate::study::metric_value`] gives them,
+/// from one serialisation of the metrics (not one per column).
+fn metric_values(m: &Metrics, columns: &[String]) -> Vec<Option<f64>> {
+    let v = serde_json::to_value(m).ok();
+    columns
+        .iter()
+        .map(|c| match v.as_ref().and_then(|v| v.get(c))? {
+            serde_json::Value::Number(n) => n.as_f64(),
+            serde_json::Value::Bool(b) => Some(f64::from(u8::from(*b))),
+            _ => None,
+        })
+        .collect()
+}
+
 /// Simulates one metric record from a finished run.
 fn record(condition: usize, outcome: Result<Run, String>, columns: &[String]) -> SimRecord {
     match outcome {
@@ -66,10 +80,7 @@ fn record(condition: usize, outcome: Result<Run, String>, columns: &[String]) ->
             };
             SimRecord {
                 condition,
-                metrics: columns
-                    .iter()
-                    .map(|c| metric_value(&run.metrics, c))
-                    .collect(),
+                metrics: metric_values(&run.metrics, columns),
                 counters: [
                     run.stats.steps as u64,
                     run.stats.rejected as u64,
@@ -169,3 +180,26 @@ pub fn run_ordered<E>(
 /// How long a pool worker delivering records waits for one before it looks
 /// for simulation work again.
 const IDLE_POLL: std::time::Duration = std::time::Duration::from_micros(200);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::metric_value;
+
+    #[test]
+    fn metric_values_equal_metric_value_per_column() {
+        let p = pneuma_core::Params::default();
+        let run = simulate(&p).unwrap();
+        let mut columns = metric_columns();
+        columns.push("no_such_metric".into());
+        let got = metric_values(&run.metrics, &columns);
+        for (c, g) in columns.iter().zip(&got) {
+            assert_eq!(*g, metric_value(&run.metrics, c), "{c}");
+        }
+        let unsettled = Metrics::default();
+        let got = metric_values(&unsettled, &columns);
+        for (c, g) in columns.iter().zip(&got) {
+            assert_eq!(*g, metric_value(&unsettled, c), "{c}");
+        }
+    }
+}
