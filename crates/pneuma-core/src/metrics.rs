@@ -66,6 +66,40 @@ fn position<const N: usize>(s: &DenseStep<N>, t: f64) -> f64 {
     s.eval_component(idx::X_A, t) + s.eval_component(idx::X_B, t)
 }
 
+/// A scalar signal of the state: the sum of some components (x = x_a + x_b,
+/// or one component).
+#[derive(Clone, Copy)]
+struct Signal<'a>(&'a [usize]);
+
+impl Signal<'_> {
+    #[inline]
+    fn at<const N: usize>(self, s: &DenseStep<N>, t: f64) -> f64 {
+        self.0.iter().map(|&i| s.eval_component(i, t)).sum()
+    }
+    #[inline]
+    fn start<const N: usize>(self, s: &DenseStep<N>) -> f64 {
+        self.0.iter().map(|&i| s.y0()[i]).sum()
+    }
+    #[inline]
+    fn end<const N: usize>(self, s: &DenseStep<N>) -> f64 {
+        self.0.iter().map(|&i| s.y1()[i]).sum()
+    }
+    #[inline]
+    fn slope<const N: usize>(self, s: &DenseStep<N>, t: f64) -> f64 {
+        self.0.iter().map(|&i| s.derivative_component(i, t)).sum()
+    }
+    /// Whether the signal may have an interior extremum in the step: its
+    /// slope changes sign (or vanishes) between the ends. Only such steps,
+    /// and steps whose ends straddle a level, are scanned inside, so most
+    /// steps cost two slope evaluations instead of a full scan.
+    #[inline]
+    fn may_turn<const N: usize>(self, s: &DenseStep<N>) -> bool {
+        self.slope(s, s.t0()) * self.slope(s, s.t1()) <= 0.0
+    }
+}
+
+const X: Signal<'static> = Signal(&[idx::X_A, idx::X_B]);
+
 /// Sample k of 0..=SAMPLES_PER_STEP in one step, both ends exact.
 #[inline]
 fn sample_time<const N: usize>(s: &DenseStep<N>, k: usize) -> f64 {
@@ -74,11 +108,6 @@ fn sample_time<const N: usize>(s: &DenseStep<N>, k: usize) -> f64 {
     } else {
         s.t0() + s.h() * k as f64 / SAMPLES_PER_STEP as f64
     }
-}
-
-/// Sample times of one step, both ends included.
-fn sample_times<const N: usize>(s: &DenseStep<N>) -> impl Iterator<Item = f64> + '_ {
-    (0..=SAMPLES_PER_STEP).map(move |k| sample_time(s, k))
 }
 
 /// Bisection for a root of g on [a, b] with g(a), g(b) of opposite signs
@@ -104,68 +133,92 @@ fn bisect(g: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
 /// Earliest t with x(t) crossing `level` (moving from `y0` towards it).
 fn first_crossing<const N: usize>(steps: &[DenseStep<N>], level: f64, dir: f64) -> Option<f64> {
     for s in steps {
+        if dir * (X.start(s) - level) >= 0.0 {
+            return Some(s.t0());
+        }
+        if dir * (X.end(s) - level) < 0.0 && !X.may_turn(s) {
+            continue; // monotone and short of the level throughout
+        }
         let g = |t: f64| dir * (position(s, t) - level);
-        let mut prev: Option<(f64, f64)> = None;
-        for t in sample_times(s) {
-            let gt = g(t);
-            if gt >= 0.0 {
-                return Some(match prev {
-                    Some((tp, _)) => bisect(g, tp, t),
-                    None => t,
-                });
+        let mut prev = s.t0();
+        for k in 1..=SAMPLES_PER_STEP {
+            let t = sample_time(s, k);
+            if g(t) >= 0.0 {
+                return Some(bisect(g, prev, t));
             }
-            prev = Some((t, gt));
+            prev = t;
         }
     }
     None
 }
 
-/// Last time at which |x - centre| leaves the band; 0 if it never does.
+/// Last time at which |x - centre| leaves the band; the start if it never
+/// does.
 fn last_band_exit<const N: usize>(steps: &[DenseStep<N>], centre: f64, band: f64) -> f64 {
-    let outside = |s: &DenseStep<N>, t: f64| (position(s, t) - centre).abs() - band;
     for s in steps.iter().rev() {
-        for k in (0..=SAMPLES_PER_STEP).rev() {
+        if (X.end(s) - centre).abs() - band > 0.0 {
+            return s.t1();
+        }
+        // Inside at the end: it can have been outside earlier in this step
+        // only if it starts outside or turns inside the step.
+        if (X.start(s) - centre).abs() - band <= 0.0 && !X.may_turn(s) {
+            continue;
+        }
+        let outside = |t: f64| (position(s, t) - centre).abs() - band;
+        for k in (0..SAMPLES_PER_STEP).rev() {
             let t = sample_time(s, k);
-            if outside(s, t) > 0.0 {
-                // Inside from the next sample on: locate the exit between.
-                return if k < SAMPLES_PER_STEP {
-                    bisect(|tt| outside(s, tt), t, sample_time(s, k + 1))
-                } else {
-                    t
-                };
+            if outside(t) > 0.0 {
+                return bisect(outside, t, sample_time(s, k + 1));
             }
         }
     }
     steps.first().map_or(0.0, |s| s.t0())
 }
 
-/// Largest value of f over the run, sampled and then refined by golden
-/// section around the best sample.
-fn run_max<const N: usize>(steps: &[DenseStep<N>], f: impl Fn(&DenseStep<N>, f64) -> f64) -> f64 {
-    let mut best = (f64::NEG_INFINITY, 0usize, 0.0f64);
+/// Smallest and largest value of a signal over the run: step ends, a scan
+/// of the steps where it may turn, and golden-section refinement of the
+/// best interior sample.
+fn run_range<const N: usize>(steps: &[DenseStep<N>], sig: Signal) -> (f64, f64) {
+    // (value, step index, time, interior?) of the extremes found so far.
+    let mut lo = (f64::INFINITY, 0usize, 0.0f64, false);
+    let mut hi = (f64::NEG_INFINITY, 0usize, 0.0f64, false);
+    let mut see = |v: f64, i: usize, t: f64, inner: bool| {
+        if v < lo.0 {
+            lo = (v, i, t, inner);
+        }
+        if v > hi.0 {
+            hi = (v, i, t, inner);
+        }
+    };
     for (i, s) in steps.iter().enumerate() {
-        for t in sample_times(s) {
-            let v = f(s, t);
-            if v > best.0 {
-                best = (v, i, t);
+        see(sig.start(s), i, s.t0(), false);
+        see(sig.end(s), i, s.t1(), false);
+        if sig.may_turn(s) {
+            for k in 1..SAMPLES_PER_STEP {
+                let t = sample_time(s, k);
+                see(sig.at(s, t), i, t, true);
             }
         }
     }
-    let Some(s) = steps.get(best.1) else {
-        return best.0;
-    };
-    let dt = s.h() / SAMPLES_PER_STEP as f64;
-    let (mut a, mut b) = ((best.2 - dt).max(s.t0()), (best.2 + dt).min(s.t1()));
-    let phi = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..60 {
-        let (c, d) = (b - phi * (b - a), a + phi * (b - a));
-        if f(s, c) > f(s, d) {
-            b = d;
-        } else {
-            a = c;
+    let refine = |(v, i, t, inner): (f64, usize, f64, bool), sign: f64| -> f64 {
+        let Some(s) = steps.get(i).filter(|_| inner) else {
+            return v;
+        };
+        let dt = s.h() / SAMPLES_PER_STEP as f64;
+        let f = |t: f64| sign * sig.at(s, t);
+        let (mut a, mut b) = ((t - dt).max(s.t0()), (t + dt).min(s.t1()));
+        let phi = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..60 {
+            let (c, d) = (b - phi * (b - a), a + phi * (b - a));
+            if f(c) > f(d) {
+                b = d;
+            } else {
+                a = c;
+            }
         }
-    }
-    best.0.max(f(s, 0.5 * (a + b)))
+        sign * (sign * v).max(f(0.5 * (a + b)))
+    };
+    (refine(lo, -1.0), refine(hi, 1.0))
 }
 
 /// Computes every metric from the accepted steps of a run.
@@ -179,14 +232,17 @@ pub fn compute<const N: usize>(steps: &[DenseStep<N>], spec: &MetricSpec) -> Opt
     let y0 = y_start[idx::X_A] + y_start[idx::X_B];
     let y_final = y_end[idx::X_A] + y_end[idx::X_B];
 
-    let reach =
-        |i: usize, start: f64| run_max(steps, |s, t| (s.eval_component(i, t) - start).abs());
-    let reach_x = run_max(steps, |s, t| (position(s, t) - y0).abs());
+    let reach = |sig: Signal, start: f64| {
+        let (lo, hi) = run_range(steps, sig);
+        (hi - start).abs().max((lo - start).abs())
+    };
+    let (x_lo, x_hi) = run_range(steps, X);
+    let reach_x = (x_hi - y0).abs().max((x_lo - y0).abs());
     let moved = reach_x >= 0.1 * (spec.target - y0).abs() && reach_x > 0.0;
-    let moved_a =
-        reach(idx::X_A, y_start[idx::X_A]) >= 0.1 * (spec.target_a - y_start[idx::X_A]).abs();
-    let moved_b =
-        reach(idx::X_B, y_start[idx::X_B]) >= 0.1 * (spec.target_b - y_start[idx::X_B]).abs();
+    let moved_a = reach(Signal(&[idx::X_A]), y_start[idx::X_A])
+        >= 0.1 * (spec.target_a - y_start[idx::X_A]).abs();
+    let moved_b = reach(Signal(&[idx::X_B]), y_start[idx::X_B])
+        >= 0.1 * (spec.target_b - y_start[idx::X_B]).abs();
 
     let (centre, band) = match spec.band_centre {
         BandCentre::Final => (y_final, spec.band * (y_final - y0).abs()),
@@ -198,7 +254,11 @@ pub fn compute<const N: usize>(steps: &[DenseStep<N>], spec: &MetricSpec) -> Opt
     let step = y_final - y0;
     let dir = if step >= 0.0 { 1.0 } else { -1.0 };
     let (overshoot_raw, rise_raw) = if step != 0.0 {
-        let peak = run_max(steps, |s, t| dir * (position(s, t) - y_final));
+        let peak = if dir > 0.0 {
+            x_hi - y_final
+        } else {
+            y_final - x_lo
+        };
         let overshoot = (100.0 * peak / step.abs()).max(0.0);
         let t10 = first_crossing(steps, y0 + 0.1 * step, dir);
         let t90 = first_crossing(steps, y0 + 0.9 * step, dir);
@@ -210,7 +270,7 @@ pub fn compute<const N: usize>(steps: &[DenseStep<N>], spec: &MetricSpec) -> Opt
     } else {
         (None, None)
     };
-    let peak = |i: usize| run_max(steps, |s, t| s.eval_component(i, t));
+    let peak = |i: usize| run_range(steps, Signal(&[i])).1;
 
     Some(Metrics {
         settling_time: settled.then_some(settling_raw),
@@ -234,4 +294,109 @@ pub fn compute<const N: usize>(steps: &[DenseStep<N>], spec: &MetricSpec) -> Opt
         air_kg_a: y_end[idx::AIR_A],
         air_kg_b: y_end[idx::AIR_B],
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ode::{integrate, Method, OdeSystem, SolverOptions};
+    use nalgebra::{SMatrix, SVector};
+    use std::ops::ControlFlow;
+
+    /// x_a'' + 2 zeta w x_a' + w^2 (x_a - 1) = 0: an underdamped step
+    /// response with a closed form, in the model's state layout.
+    struct SecondOrder {
+        zeta: f64,
+        w: f64,
+    }
+
+    impl SecondOrder {
+        fn exact(&self, t: f64) -> f64 {
+            let wd = self.w * (1.0 - self.zeta * self.zeta).sqrt();
+            let phi = (self.zeta / (1.0 - self.zeta * self.zeta).sqrt()).atan();
+            1.0 - (-self.zeta * self.w * t).exp() * (wd * t - phi).cos() / phi.cos()
+        }
+    }
+
+    impl OdeSystem<10> for SecondOrder {
+        fn rhs(&self, _t: f64, y: &SVector<f64, 10>) -> SVector<f64, 10> {
+            let mut d = SVector::zeros();
+            d[idx::X_A] = y[idx::V_A];
+            d[idx::V_A] =
+                -2.0 * self.zeta * self.w * y[idx::V_A] - self.w * self.w * (y[idx::X_A] - 1.0);
+            d
+        }
+        fn jacobian(&self, _t: f64, _y: &SVector<f64, 10>) -> SMatrix<f64, 10, 10> {
+            let mut j = SMatrix::zeros();
+            j[(idx::X_A, idx::V_A)] = 1.0;
+            j[(idx::V_A, idx::V_A)] = -2.0 * self.zeta * self.w;
+            j[(idx::V_A, idx::X_A)] = -self.w * self.w;
+            j
+        }
+    }
+
+    /// Bisection on the closed form for g(t) = 0 in [a, b].
+    fn root(g: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+        bisect(g, a, b)
+    }
+
+    #[test]
+    fn metrics_of_an_underdamped_response_match_the_closed_form() {
+        let sys = SecondOrder { zeta: 0.3, w: 8.0 };
+        let t_end = 5.0;
+        let opts = SolverOptions::uniform(1e-11, 1e-13);
+        let mut steps = Vec::new();
+        integrate(
+            Method::Rodas4,
+            &sys,
+            0.0,
+            SVector::zeros(),
+            t_end,
+            &opts,
+            |s| {
+                steps.push(s.clone());
+                ControlFlow::Continue(())
+            },
+        )
+        .expect("integration");
+        let spec = MetricSpec {
+            target: 1.0,
+            target_a: 1.0,
+            target_b: 0.0,
+            band: 0.02,
+            band_centre: BandCentre::Final,
+            t_end,
+        };
+        let m = compute(&steps, &spec).expect("metrics");
+        let yf = sys.exact(t_end);
+        assert!((m.y_final - yf).abs() < 1e-9);
+        // Settling: the last time |x - yf| = 0.02 yf, found on a fine scan
+        // of the closed form and refined by bisection.
+        let band = 0.02 * yf;
+        let out = |t: f64| (sys.exact(t) - yf).abs() - band;
+        let n = 200_000;
+        let k = (0..n)
+            .rev()
+            .find(|&k| out(t_end * k as f64 / n as f64) > 0.0)
+            .expect("leaves the band");
+        let ts = root(
+            out,
+            t_end * k as f64 / n as f64,
+            t_end * (k + 1) as f64 / n as f64,
+        );
+        assert!(
+            (m.settling_time.expect("settled") - ts).abs() < 1e-8,
+            "{:?} vs {ts}",
+            m.settling_time
+        );
+        // Overshoot: first peak at pi / w_d.
+        let wd = sys.w * (1.0f64 - 0.09).sqrt();
+        let peak = sys.exact(std::f64::consts::PI / wd);
+        assert!((m.overshoot_pct.unwrap() - 100.0 * (peak - yf) / yf).abs() < 1e-7);
+        // Rise time 10-90 % of yf, on the monotone first rise.
+        let t10 = root(|t| sys.exact(t) - 0.1 * yf, 0.0, std::f64::consts::PI / wd);
+        let t90 = root(|t| sys.exact(t) - 0.9 * yf, 0.0, std::f64::consts::PI / wd);
+        assert!((m.rise_time.unwrap() - (t90 - t10)).abs() < 1e-8);
+        assert!(m.moved && m.moved_a && m.settled);
+    }
 }
