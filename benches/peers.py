@@ -15,14 +15,31 @@ The same model (MODEL.md, paper profile, 5 s step response) solved by
 
 each at a ladder of tolerances (rtol 1e-3 ... 1e-9 with pneuma's absolute
 tolerances scaled alike: 1e-3 rtol m for positions, 1e2 rtol Pa for pressures).
-For each solve: the median wall time per simulation, the max |x error| on the
-0.01 s grid and |settling-time error| against the truth in
-tests/data/reference (scipy Radau at rtol 1e-10, cross-checked).
+For each solve: the max |x error| on the 0.01 s grid, the |settling-time
+error| against the truth in tests/data/reference (scipy Radau at rtol 1e-10,
+cross-checked), and two median wall times per simulation:
 
-Writes benches/results/peers.md (work-precision table, machine named) and
-benches/results/peers.png, and prints pneuma's speed-up over each peer at
+* "solve only": the integration call alone (scipy ``solve_ivp`` without dense
+  output, CVODE ``solve`` on [0, t_end]);
+* "solve + settling time": end to end, what a user must run to get the
+  settling time on the continuous solution from that peer. scipy:
+  ``solve_ivp(..., dense_output=True)`` then the settling time located on the
+  dense solution the way tests/reference/model_ref.py's metrics do it (the
+  dense output sampled 8 times per accepted step, last exit from the band,
+  refined by brentq on the dense output; checked, untimed, to agree with
+  model_ref.metrics). CVODE (scikit-sundae exposes no dense output): the same
+  search and brentq on a cubic Hermite interpolant through its internal steps
+  (states it returns, derivatives from the rhs).
+
+pneuma's time is always ``pneuma.simulate`` (which integrates and computes all
+its step-response metrics, settling time included); the package exposes no
+integration-only call. The settling-time errors are those of the timed
+"solve + settling time" answer.
+
+Writes benches/results/peers.md (work-precision table, machine named),
+peers.json and peers.png, and prints pneuma's speed-up over each peer at
 matched accuracy (the cheapest run of each that has settling time within
-1e-5 s and x within 1e-6 m of the truth).
+1e-5 s and x within 1e-6 m of the truth), for both time definitions.
 
     pip install -r benches/requirements.txt
     python benches/peers.py [--quick] [--repeats N]
@@ -46,6 +63,7 @@ import model_ref  # noqa: E402  the independent numpy port (parameters, metrics)
 
 from numba import njit  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
+from scipy.interpolate import CubicHermiteSpline  # noqa: E402
 from scipy.optimize import brentq  # noqa: E402
 
 DATA = os.path.join(ROOT, "tests", "data", "reference")
@@ -216,18 +234,26 @@ def load_truth(profile="paper"):
     return rows[:, 0], rows[:, 1], m["settling_time_raw"]
 
 
-def settling_from_samples(tg, xg, eps=EPS):
-    """Last exit from the band eps |y_final - x0| around y_final, from dense
-    samples, linearly interpolated between the two samples around it."""
-    yf, y0 = xg[-1], xg[0]
-    g = np.abs(xg - yf) - eps * abs(yf - y0)
-    out = np.nonzero(g > 0.0)[0]
+def settling_dense(t_steps, X, eps=EPS, per_step=8):
+    """Settling time on a continuous solution X (vectorised callable of t),
+    model_ref.metrics' way: X sampled on the accepted steps t_steps, each
+    subdivided per_step times; the last sample outside the band
+    eps |X(t_end) - X(0)| around X(t_end) and the next one bracket the last
+    exit, refined by brentq on X itself."""
+    ts = np.asarray(t_steps)
+    sub = [ts[:-1] + (ts[1:] - ts[:-1]) * k / per_step for k in range(per_step)]
+    tg = np.unique(np.concatenate([ts] + sub))
+    xg = X(tg)
+    yf = float(xg[-1])
+    band = eps * abs(yf - float(xg[0]))
+    out = np.nonzero(np.abs(xg - yf) - band > 0.0)[0]
     if len(out) == 0:
         return 0.0
     i = out[-1]
     if i == len(tg) - 1:
         return float(tg[-1])
-    return float(tg[i] + (tg[i + 1] - tg[i]) * g[i] / (g[i] - g[i + 1]))
+    g = lambda t: abs(float(X(t)) - yf) - band
+    return float(brentq(g, tg[i], tg[i + 1], xtol=1e-14, rtol=1e-15, maxiter=200))
 
 
 def timed(fn, repeats):
@@ -240,6 +266,24 @@ def timed(fn, repeats):
     return float(np.median(ts)), res
 
 
+def timed_pair(fa, fb, repeats):
+    """Medians of two callables timed alternately (a, b, a, b, ...), so that a
+    change of the machine's load hits both alike, after one untimed call of
+    each (first-call costs: imports, caches, compilation)."""
+    fa()
+    fb()
+    ta, tb, ra, rb = [], [], None, None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        ra = fa()
+        t1 = time.perf_counter()
+        rb = fb()
+        t2 = time.perf_counter()
+        ta.append(t1 - t0)
+        tb.append(t2 - t1)
+    return float(np.median(ta)), float(np.median(tb)), ra, rb
+
+
 # --------------------------------------------------------------------------
 # Peers
 # --------------------------------------------------------------------------
@@ -250,16 +294,36 @@ def run_scipy(method, rtol, model, t_grid, repeats):
     kw = dict(method=method, rtol=rtol, atol=atol)
     if method in ("BDF", "Radau", "LSODA"):
         kw["jac"] = jac
+    ia, ib = model_ref.IX_A, model_ref.IX_B
     solve = lambda: solve_ivp(f, (0.0, T_END), y0, **kw)
-    wall, _ = timed(solve, repeats)
-    sol = solve_ivp(f, (0.0, T_END), y0, dense_output=True, **kw)
-    if not sol.success:
-        raise RuntimeError(sol.message)
+
+    split = []
+
+    def solve_settle():
+        t0 = time.perf_counter()
+        sol = solve_ivp(f, (0.0, T_END), y0, dense_output=True, **kw)
+        if not sol.success:
+            raise RuntimeError(sol.message)
+
+        def X(t):
+            Y = sol.sol(t)
+            return Y[ia] + Y[ib]
+
+        t1 = time.perf_counter()
+        ts = settling_dense(sol.t, X)
+        split.append((t1 - t0, time.perf_counter() - t1))
+        return sol, ts
+
+    wall, wall_ts, _, (sol, ts) = timed_pair(solve, solve_settle, repeats)
+    split = np.median(np.array(split[1:] or split), axis=0)
     sol.params = p
     Y = sol.sol(t_grid)
-    x = Y[model_ref.IX_A] + Y[model_ref.IX_B]
-    ts = model_ref.metrics(sol, T_END, EPS)["settling_time_raw"]
-    return wall, x, ts, dict(steps=len(sol.t) - 1, nfev=int(sol.nfev), njev=int(sol.njev))
+    x = Y[ia] + Y[ib]
+    # Untimed check: the timed settling time is model_ref.metrics' one.
+    d_ref = abs(ts - model_ref.metrics(sol, T_END, EPS)["settling_time_raw"])
+    return wall, wall_ts, x, ts, dict(steps=len(sol.t) - 1, nfev=int(sol.nfev), njev=int(sol.njev),
+                                      dense_solve_ms=round(1e3 * float(split[0]), 3),
+                                      settle_ms=round(1e3 * float(split[1]), 3), ts_vs_model_ref=d_ref)
 
 
 def run_cvode(rtol, model, t_grid, repeats):
@@ -276,15 +340,35 @@ def run_cvode(rtol, model, t_grid, repeats):
     opts = dict(method="BDF", rtol=rtol, atol=atol_vector(rtol), linsolver="dense",
                 jacfn=jacfn, max_num_steps=1_000_000)
     solver = CVODE(rhsfn, **opts)
-    wall, res = timed(lambda: solver.solve(np.array([0.0, T_END]), y0), repeats)
-    if not res.success:
-        raise RuntimeError(res.message)
+    span = np.array([0.0, T_END])
+    solve = lambda: solver.solve(span, y0)
+
+    split = []
+
+    def solve_settle():
+        # Two output times: CVODE returns its internal steps. A cubic Hermite
+        # interpolant through them (derivatives from the rhs) is the dense
+        # output scikit-sundae does not expose; the settling time on it the
+        # same way as for scipy.
+        t0 = time.perf_counter()
+        res = solver.solve(span, y0)
+        if not res.success:
+            raise RuntimeError(res.message)
+        t1 = time.perf_counter()
+        t, Y = res.t, res.y
+        D = np.empty_like(Y)
+        for k in range(len(t)):
+            rhs_nb(t[k], Y[k], P, D[k])
+        H = CubicHermiteSpline(t, Y[:, 0] + Y[:, 4], D[:, 0] + D[:, 4])
+        ts = settling_dense(t, H)
+        split.append((t1 - t0, time.perf_counter() - t1))
+        return res, ts
+
+    wall, wall_ts, _, (res, ts) = timed_pair(solve, solve_settle, repeats)
+    split = np.median(np.array(split[1:] or split), axis=0)
     sol_grid = CVODE(rhsfn, **opts).solve(t_grid, y0)
     x = sol_grid.y[:, 0] + sol_grid.y[:, 4]
-    fine = np.linspace(0.0, T_END, 500_001)
-    sf = CVODE(rhsfn, **opts).solve(fine, y0)
-    ts = settling_from_samples(fine, sf.y[:, 0] + sf.y[:, 4])
-    return wall, x, ts, dict(steps=int(len(res.t) - 1))
+    return wall, wall_ts, x, ts, dict(steps=int(len(res.t) - 1), settle_ms=round(1e3 * float(split[1]), 3))
 
 
 class Pneuma:
@@ -321,7 +405,7 @@ class Pneuma:
             sim = self.py.simulate(cfg, dt=0.01)
             x = np.interp(t_grid, np.asarray(sim.t), np.asarray(sim.x))
             m = sim.metrics
-            return wall, x, m["settling_time_raw"], dict(steps=m.get("steps"))
+            return None, wall, x, m["settling_time_raw"], dict(steps=m.get("steps"))
         path = os.path.join(OUT, f".pneuma-rtol{rtol:g}.toml")
         with open(path, "w") as fh:
             fh.write('profile = "paper"\n[simulation]\n')
@@ -335,7 +419,7 @@ class Pneuma:
         os.remove(csv)
         os.remove(path)
         x = np.interp(t_grid, rows[:, 0], rows[:, 1])
-        return wall, x, m["settling_time_raw"], dict(steps=m.get("steps"))
+        return None, wall, x, m["settling_time_raw"], dict(steps=m.get("steps"))
 
 
 # --------------------------------------------------------------------------
@@ -357,6 +441,10 @@ def machine():
             f"Python {platform.python_version()}, load average {load:.2f} at start")
 
 
+def fmt_ms(w):
+    return "-" if w is None or not np.isfinite(w) else f"{1e3 * w:.3f}"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer tolerances and repeats (smoke run)")
@@ -364,6 +452,8 @@ def main(argv=None):
     ap.add_argument("--no-plot", action="store_true")
     args = ap.parse_args(argv)
 
+    t_start = time.perf_counter()
+    mach = machine()
     rtols = [1e-4, 1e-6, 1e-8] if args.quick else [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9]
     t_grid, x_true, ts_true = load_truth("paper")
     model = make_model("paper")
@@ -372,49 +462,61 @@ def main(argv=None):
 
     peers = []
     for m in ("LSODA", "BDF", "Radau"):
-        peers.append((f"scipy {m}", lambda r, rep, m=m: run_scipy(m, r, model, t_grid, rep), 3))
+        peers.append((f"scipy {m}", lambda r, rep, m=m: run_scipy(m, r, model, t_grid, rep), 7))
     try:
         import sksundae  # noqa: F401
 
-        peers.append(("CVODE (scikit-sundae)", lambda r, rep: run_cvode(r, model, t_grid, rep), 5))
+        peers.append(("CVODE (scikit-sundae)", lambda r, rep: run_cvode(r, model, t_grid, rep), 9))
     except ImportError:
         print("scikit-sundae not installed: CVODE skipped")
     pn = Pneuma()
-    peers.insert(0, ("pneuma Rodas4", lambda r, rep: pn.run(r, t_grid, rep), 21))
+    PN = "pneuma Rodas4"
+    peers.insert(0, (PN, lambda r, rep: pn.run(r, t_grid, rep), 31))
 
     results = []
+    reps = {}
     for name, fn, rep in peers:
         rep = args.repeats or (max(1, rep // 3) if args.quick else rep)
+        reps[name] = rep
         for rtol in rtols:
             # Cheap explicit-ish peers at loose tolerance can take very long or
             # fail: a failure is a row, not a crash.
             try:
-                wall, x, ts, info = fn(rtol, rep)
+                wall, wall_ts, x, ts, info = fn(rtol, rep)
                 ex = float(np.max(np.abs(x - x_true)))
                 ets = abs(ts - ts_true)
-                results.append(dict(solver=name, rtol=rtol, wall=wall, err_x=ex, err_ts=ets, info=info))
-                print(f"{name:24s} rtol {rtol:7.0e}: {1e3 * wall:10.3f} ms  max|dx| {ex:9.2e} m  "
-                      f"|dts| {ets:9.2e} s  {info}", flush=True)
+                results.append(dict(solver=name, rtol=rtol, wall_solve=wall, wall_settle=wall_ts,
+                                    err_x=ex, err_ts=ets, info=info))
+                print(f"{name:24s} rtol {rtol:7.0e}: solve {fmt_ms(wall):>9s} ms  +settling "
+                      f"{fmt_ms(wall_ts):>9s} ms  max|dx| {ex:9.2e} m  |dts| {ets:9.2e} s  {info}", flush=True)
             except Exception as e:  # noqa: BLE001
-                results.append(dict(solver=name, rtol=rtol, wall=float("nan"), err_x=float("nan"),
-                                    err_ts=float("nan"), info={"error": str(e)[:80]}))
+                results.append(dict(solver=name, rtol=rtol, wall_solve=float("nan"), wall_settle=float("nan"),
+                                    err_x=float("nan"), err_ts=float("nan"), info={"error": str(e)[:80]}))
                 print(f"{name:24s} rtol {rtol:7.0e}: failed: {e}", flush=True)
+    load_end = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    elapsed = time.perf_counter() - t_start
 
-    # Matched accuracy: the cheapest run of each solver meeting both targets.
-    best = {}
-    for r in results:
-        ok = r["err_ts"] <= TOL_TS and r["err_x"] <= TOL_X
-        if ok and (r["solver"] not in best or r["wall"] < best[r["solver"]]["wall"]):
-            best[r["solver"]] = r
+    # Matched accuracy: the cheapest run of each solver meeting both targets,
+    # cheapest by each time definition.
+    ok = lambda r: r["err_ts"] <= TOL_TS and r["err_x"] <= TOL_X
+    best = {"wall_settle": {}, "wall_solve": {}}
+    for key, b in best.items():
+        for r in results:
+            k = key if r["solver"] != PN else "wall_settle"
+            if ok(r) and (r["solver"] not in b or r[k] < b[r["solver"]][k]):
+                b[r["solver"]] = r
+    d_ref = [r["info"]["ts_vs_model_ref"] for r in results if "ts_vs_model_ref" in r["info"]]
     os.makedirs(OUT, exist_ok=True)
     lines = [
         "# pneuma vs peers: work-precision, paper profile (5 s step response)",
         "",
-        f"Machine: {machine()}.",
+        f"Machine: {mach}; load average {load_end:.2f} at the end (run took {elapsed:.0f} s).",
         f"pneuma via its {pn.mode}. Generated by `python benches/peers.py"
         f"{' --quick' if args.quick else ''}`; "
-        "times are medians of repeated solves on a machine shared with other "
-        "developers' compilations (expect noise of tens of percent).",
+        "times are medians of repeated solves (repeats: "
+        + ", ".join(f"{n} {k}" for n, k in reps.items())
+        + ") on a machine shared with other developers' compilations "
+        "(expect noise of tens of percent).",
         "",
         "Truth: tests/data/reference (scipy Radau, rtol 1e-10, cross-checked). "
         "Errors: max |x - x_true| on the 0.01 s grid, |settling time - truth| "
@@ -422,37 +524,87 @@ def main(argv=None):
         "of atol_position = 1e-3 rtol. The scipy and CVODE runs use a numba-compiled "
         "port of the model with a compiled central-difference Jacobian.",
         "",
-        "| solver | rtol | median wall (ms) | max abs x error (m) | settling-time error (s) | work |",
-        "| --- | --- | ---: | ---: | ---: | --- |",
+        "Two times per peer run, timed alternately in each repeat:",
+        "",
+        "* **solve only**: the integration call alone (scipy `solve_ivp` without dense "
+        "output; CVODE `solve` over [0, 5 s], which returns its internal steps). "
+        "This does not give the settling time.",
+        "* **solve + settling time** (like for like): end to end, what a user must run to get "
+        "the settling time on the continuous solution, as pneuma.simulate does. scipy: "
+        "`solve_ivp(..., dense_output=True)`, then the settling time the way "
+        "tests/reference/model_ref.py's metrics locate it (dense output sampled 8 times per "
+        "accepted step, last sample outside the band and the next bracket the last exit, "
+        "brentq on the dense output, xtol 1e-14). Checked untimed against model_ref.metrics "
+        "on every scipy run: max difference "
+        + (f"{max(d_ref):.1e} s" if d_ref else "n/a")
+        + ". CVODE (scikit-sundae exposes no dense output): the same search and brentq on a "
+        "cubic Hermite interpolant through the internal steps it returns (derivatives from the "
+        "compiled rhs), all in the timed call. Only the settling time is computed for the "
+        "peers; pneuma.simulate also computes overshoot, rise time, peaks and air use.",
+        "* **pneuma**: always `pneuma.simulate(cfg, dt=5.0)`, which integrates and computes all "
+        "its metrics (settling time by root finding on its dense output) and converts them to "
+        "Python. The Python package exposes no integration-only call, so pneuma has no "
+        "'solve only' figure here (`-`); the Rust-side integration-only times are in "
+        "benches/results/diffsol.md (there about 2/3 of simulate + metrics).",
+        "",
+        "The settling-time errors are those of the timed 'solve + settling time' answer. "
+        "In the work column, dense_solve_ms and settle_ms split the 'solve + settling time' "
+        "call (medians of its parts: the solve with dense output, then the settling-time "
+        "search; for CVODE settle_ms includes the rhs evaluations and the Hermite interpolant).",
+        "",
+        "| solver | rtol | solve only (ms) | solve + settling time (ms) | max abs x error (m) "
+        "| settling-time error (s) | work |",
+        "| --- | --- | ---: | ---: | ---: | ---: | --- |",
     ]
     for r in results:
-        info = ", ".join(f"{k} {v}" for k, v in r["info"].items())
-        lines.append(f"| {r['solver']} | {r['rtol']:.0e} | {1e3 * r['wall']:.3f} | {r['err_x']:.2e} | "
-                     f"{r['err_ts']:.2e} | {info} |")
-    lines += ["", f"## Speed-up at matched accuracy (settling time within {TOL_TS:g} s, x within {TOL_X:g} m)", ""]
-    if "pneuma Rodas4" in best:
-        ref = best["pneuma Rodas4"]
-        lines.append(f"pneuma's cheapest run meeting both: rtol {ref['rtol']:.0e}, "
-                     f"{1e3 * ref['wall']:.3f} ms.")
-        lines.append("")
-        lines.append("| peer | its cheapest matching run | speed-up of pneuma |")
-        lines.append("| --- | --- | ---: |")
-        for name, r in best.items():
-            if name == "pneuma Rodas4":
-                continue
-            sp = r["wall"] / ref["wall"]
-            lines.append(f"| {name} | rtol {r['rtol']:.0e}, {1e3 * r['wall']:.3f} ms | {sp:.1f}x |")
-            print(f"speed-up of pneuma over {name} at matched accuracy: {sp:.1f}x "
-                  f"({1e3 * r['wall']:.3f} ms vs {1e3 * ref['wall']:.3f} ms)")
+        info = ", ".join(f"{k} {v}" for k, v in r["info"].items() if k != "ts_vs_model_ref")
+        lines.append(f"| {r['solver']} | {r['rtol']:.0e} | {fmt_ms(r['wall_solve'])} | "
+                     f"{fmt_ms(r['wall_settle'])} | {r['err_x']:.2e} | {r['err_ts']:.2e} | {info} |")
+    lines += ["", f"## Speed-up at matched accuracy (settling time within {TOL_TS:g} s, x within {TOL_X:g} m)",
+              ""]
+    speedups = {}
+    if PN in best["wall_settle"]:
+        ref = best["wall_settle"][PN]
+        lines += [
+            "Method: for each solver, the cheapest run of the ladder (by the time definition of "
+            "the column) whose settling-time error and max x error both meet the targets; "
+            "speed-up = that run's median time / pneuma's cheapest matching "
+            f"`pneuma.simulate` (rtol {ref['rtol']:.0e}, {fmt_ms(ref['wall_settle'])} ms, "
+            "metrics included). Both columns divide by this same pneuma time, so the "
+            "'solve only' column compares the peer's bare integration with pneuma's integration "
+            "plus metrics.",
+            "",
+            "| peer | like for like: solve + settling time, cheapest matching run | speed-up of pneuma "
+            "(like for like) | solve only, cheapest matching run | speed-up of pneuma (vs solve only) |",
+            "| --- | --- | ---: | --- | ---: |",
+        ]
         for name, _, _ in peers:
-            if name not in best:
-                lines.append(f"| {name} | none of its runs met both targets | - |")
+            if name == PN:
+                continue
+            if name not in best["wall_settle"]:
+                lines.append(f"| {name} | none of its runs met both targets | - | - | - |")
+                continue
+            a, b = best["wall_settle"][name], best["wall_solve"][name]
+            sa, sb = a["wall_settle"] / ref["wall_settle"], b["wall_solve"] / ref["wall_settle"]
+            speedups[name] = dict(like_for_like=sa, like_for_like_run=a["rtol"], solve_only=sb,
+                                  solve_only_run=b["rtol"])
+            lines.append(f"| {name} | rtol {a['rtol']:.0e}, {fmt_ms(a['wall_settle'])} ms | **{sa:.1f}x** | "
+                         f"rtol {b['rtol']:.0e}, {fmt_ms(b['wall_solve'])} ms | {sb:.1f}x |")
+            print(f"speed-up of pneuma over {name} at matched accuracy: {sa:.1f}x like for like "
+                  f"({fmt_ms(a['wall_settle'])} ms at rtol {a['rtol']:.0e} vs {fmt_ms(ref['wall_settle'])} ms), "
+                  f"{sb:.1f}x against its bare solve ({fmt_ms(b['wall_solve'])} ms at rtol {b['rtol']:.0e})")
     else:
         lines.append("pneuma met neither target at any tolerance of the ladder.")
     with open(os.path.join(OUT, "peers.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     with open(os.path.join(OUT, "peers.json"), "w") as fh:
-        json.dump(dict(machine=machine(), pneuma_mode=pn.mode, results=results), fh, indent=1)
+        json.dump(dict(machine=mach, load_average_end=load_end, elapsed_s=elapsed, pneuma_mode=pn.mode,
+                       repeats=reps, timing=dict(
+                           wall_solve="solve only (scipy solve_ivp without dense output, CVODE solve); "
+                                      "null for pneuma (no integration-only call in the package)",
+                           wall_settle="solve + settling time end to end (scipy dense_output + root finding, "
+                                       "CVODE + Hermite + root finding); pneuma.simulate (with all its metrics)"),
+                       speedup_at_matched_accuracy=speedups, results=results), fh, indent=1)
 
     if not args.no_plot:
         import matplotlib
@@ -460,24 +612,32 @@ def main(argv=None):
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
-        for name, _, _ in peers:
-            rs = [r for r in results if r["solver"] == name and np.isfinite(r["wall"])]
+        fig, axes = plt.subplots(1, 2, figsize=(11, 5.6))
+        colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+        for c, (name, _, _) in zip(colors, peers):
+            rs = [r for r in results if r["solver"] == name and np.isfinite(r["wall_settle"])]
             if not rs:
                 continue
             for ax, key in zip(axes, ("err_x", "err_ts")):
-                ax.loglog([max(r[key], 1e-16) for r in rs], [1e3 * r["wall"] for r in rs], "o-", label=name)
-        for ax, key, tol, lab in zip(axes, ("err_x", "err_ts"), (TOL_X, TOL_TS),
-                                     ("max |x error| (m)", "|settling-time error| (s)")):
+                e = [max(r[key], 1e-16) for r in rs]
+                lab = f"{name} (simulate, metrics incl.)" if name == PN else f"{name}, solve + settling time"
+                ax.loglog(e, [1e3 * r["wall_settle"] for r in rs], "o-", color=c, label=lab)
+                if name != PN:
+                    ax.loglog(e, [1e3 * r["wall_solve"] for r in rs], "x--", color=c, lw=0.8, alpha=0.7,
+                              label=f"{name}, solve only")
+        for ax, tol, lab in zip(axes, (TOL_X, TOL_TS), ("max |x error| (m)", "|settling-time error| (s)")):
             ax.axvline(tol, color="grey", ls="--", lw=0.8)
             ax.set_xlabel(lab)
             ax.set_ylabel("median wall time per simulation (ms)")
             ax.grid(True, which="both", alpha=0.3)
-        axes[0].legend(fontsize=8)
-        fig.suptitle("pneuma vs peers, paper profile: work-precision")
-        fig.tight_layout()
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7.5)
+        fig.suptitle("pneuma vs peers, paper profile: work-precision "
+                     "(solid: settling-time answer end to end; dashed: solve only)", fontsize=10)
+        fig.tight_layout(rect=(0, 0.14, 1, 1))
         fig.savefig(os.path.join(OUT, "peers.png"), dpi=110)
         print("wrote", os.path.join(OUT, "peers.md"), "and peers.png")
+    print(f"elapsed {elapsed:.0f} s, load average {load_end:.2f} at the end")
 
 
 if __name__ == "__main__":
