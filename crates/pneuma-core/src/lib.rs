@@ -9,10 +9,12 @@ pub mod metrics;
 pub mod model;
 pub mod ode;
 pub mod params;
+mod params_path;
 pub mod simulate;
 mod validate;
 
 pub use config::ConfigError;
 pub use metrics::Metrics;
 pub use params::{Params, Profile};
+pub use params_path::NumberMut;
 pub use simulate::{simulate, simulate_sampled, Run, SimulationError, Trajectory};

@@ -167,6 +167,8 @@ pub struct Study {
     pub metrics: Vec<String>,
     /// Base parameters (defaults + `[base]` + study overrides) as a tree.
     base_tree: Table,
+    /// The same, parsed and validated once.
+    base_params: Params,
 }
 
 fn bad(key: impl Into<String>, value: impl Into<String>, reason: impl Into<String>) -> ConfigError {
@@ -362,6 +364,7 @@ impl Study {
             parameter_paths,
             metrics,
             base_tree: base,
+            base_params,
         };
         // Every run's parameters must be valid before anything is simulated.
         for r in &study.runs {
@@ -371,7 +374,6 @@ impl Study {
                     .map_err(|e| prefix_key(e, &format!("run {}", r.run)))?;
             }
         }
-        let _ = base_params;
         Ok(study)
     }
 
@@ -394,12 +396,23 @@ impl Study {
 
     /// Parameters with the given factor settings at noise condition `c`.
     pub fn params_with(&self, settings: &[Setting], c: usize) -> Result<Params, ConfigError> {
-        let mut tree = self.base_tree.clone();
         let noise = self
             .noise_conditions
             .get(c)
             .map(Vec::as_slice)
             .unwrap_or(&[]);
+        // Numeric paths are set directly on a copy of the base (what every
+        // validated factor sets); anything else goes through the key tree.
+        let mut params = self.base_params.clone();
+        let mut direct = true;
+        for (path, v) in settings.iter().chain(noise) {
+            direct &= params.set_number(path, *v)?;
+        }
+        if direct {
+            params.validate()?;
+            return Ok(params);
+        }
+        let mut tree = self.base_tree.clone();
         for (path, v) in settings.iter().chain(noise) {
             config::set_path(&mut tree, path, config::number_value(path, *v))?;
         }
