@@ -30,10 +30,18 @@ fn simulate_group(c: &mut Criterion) {
         let opts = pneuma_core::ode::SolverOptions::new(rtol, atol);
         g.bench_function(format!("pneuma-rodas4-integrate/{name}"), |b| {
             b.iter(|| {
-                integrate(Method::Rodas4, &m, 0.0, y0, p.simulation.t_end, &opts, |s| {
-                    black_box(s);
-                    ControlFlow::Continue(())
-                })
+                integrate(
+                    Method::Rodas4,
+                    &m,
+                    0.0,
+                    y0,
+                    p.simulation.t_end,
+                    &opts,
+                    |s| {
+                        black_box(s);
+                        ControlFlow::Continue(())
+                    },
+                )
                 .unwrap()
             })
         });

@@ -82,12 +82,24 @@ fn analysis(c: &mut Criterion) {
             .runs()
             .enumerate()
             .map(|(i, row)| {
-                let base: f64 = row.iter().enumerate().map(|(j, &l)| 0.1 * (j + 1) as f64 * l as f64).sum();
+                let base: f64 = row
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &l)| 0.1 * (j + 1) as f64 * l as f64)
+                    .sum();
                 vec![1.0 + base, 1.05 + base + 0.01 * i as f64]
             })
             .collect();
         g.bench_function(name, |b| {
-            b.iter(|| analyze(&design, &names, black_box(&responses), SnType::SmallerIsBetter).unwrap())
+            b.iter(|| {
+                analyze(
+                    &design,
+                    &names,
+                    black_box(&responses),
+                    SnType::SmallerIsBetter,
+                )
+                .unwrap()
+            })
         });
     }
     g.finish();

@@ -25,12 +25,22 @@ fn median_time(repeats: usize, mut f: impl FnMut()) -> f64 {
 }
 
 fn main() {
-    let repeats: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(21);
+    let repeats: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(21);
     let text = std::fs::read_to_string(format!("{DATA}paper.csv")).unwrap();
-    let rows: Vec<Vec<f64>> = text.lines().skip(1).map(|l| l.split(',').map(|c| c.parse().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
     let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
     let x_true: Vec<f64> = rows.iter().map(|r| r[1]).collect();
-    let mj: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(format!("{DATA}paper_metrics.json")).unwrap()).unwrap();
+    let mj: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(format!("{DATA}paper_metrics.json")).unwrap(),
+    )
+    .unwrap();
     let ts_true = mj["settling_time_raw"].as_f64().unwrap();
     println!("| solver | rtol | median wall (us) | max abs x error (m) | settling-time error (s) | steps |");
     println!("| --- | --- | ---: | ---: | ---: | ---: |");
@@ -40,7 +50,11 @@ fn main() {
         p.simulation.atol_position = 1e-3 * rtol;
         // pneuma: whole simulate (with metrics), and integration alone.
         let (run, tr) = simulate_sampled(&p, 0.01).unwrap();
-        let ex = tr.x.iter().zip(&x_true).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let ex =
+            tr.x.iter()
+                .zip(&x_true)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
         let ets = (run.metrics.settling_time_raw.unwrap() - ts_true).abs();
         let w = median_time(repeats, || {
             std::hint::black_box(simulate(&p).unwrap());
@@ -55,12 +69,20 @@ fn main() {
             })
             .unwrap();
         });
-        println!("| pneuma rodas4 (integration only) | {rtol:.0e} | {:.1} | {ex:.2e} | {ets:.2e} | {} |", 1e6 * w, run.stats.steps);
+        println!(
+            "| pneuma rodas4 (integration only) | {rtol:.0e} | {:.1} | {ex:.2e} | {ets:.2e} | {} |",
+            1e6 * w,
+            run.stats.steps
+        );
         let dp = diffsol_peer::problem(&m, y0, rtol, &atol);
         for method in DMethod::ALL {
             match diffsol_peer::sample_and_settle(&dp, method, 5.0, &times, 0.02) {
                 Ok((xs, ts, c)) => {
-                    let ex = xs.iter().zip(&x_true).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                    let ex = xs
+                        .iter()
+                        .zip(&x_true)
+                        .map(|(a, b)| (a - b).abs())
+                        .fold(0.0, f64::max);
                     let ets = (ts - ts_true).abs();
                     let w = median_time(repeats, || {
                         std::hint::black_box(diffsol_peer::simulate(&dp, method, 5.0).unwrap());

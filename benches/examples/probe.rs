@@ -13,7 +13,10 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    let runs: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(300);
+    let runs: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(300);
     for profile in [Profile::Paper, Profile::Physical] {
         let p = params(profile);
         let (m, y0, rtol, atol) = problem(&p);
@@ -27,10 +30,18 @@ fn main() {
             ts.push(t0.elapsed().as_secs_f64());
             let t0 = Instant::now();
             std::hint::black_box(
-                integrate(Method::Rodas4, &m, 0.0, y0, p.simulation.t_end, &opts, |s| {
-                    std::hint::black_box(s);
-                    ControlFlow::Continue(())
-                })
+                integrate(
+                    Method::Rodas4,
+                    &m,
+                    0.0,
+                    y0,
+                    p.simulation.t_end,
+                    &opts,
+                    |s| {
+                        std::hint::black_box(s);
+                        ControlFlow::Continue(())
+                    },
+                )
                 .unwrap(),
             );
             ti.push(t0.elapsed().as_secs_f64());

@@ -9,11 +9,17 @@ use std::time::Instant;
 
 fn main() {
     let path = std::env::args().nth(1).expect("study file");
-    let threads: usize = std::env::args().nth(2).and_then(|s| s.parse().ok()).unwrap_or(2);
+    let threads: usize = std::env::args()
+        .nth(2)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2);
     let t0 = Instant::now();
     let study = Study::from_file(std::path::Path::new(&path)).unwrap();
     let load = t0.elapsed().as_secs_f64();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     let todo: Vec<_> = study.runs.iter().collect();
     let t0 = Instant::now();
     let mut records = Vec::with_capacity(todo.len());

@@ -204,7 +204,11 @@ where
             let mut ta = t0;
             let mut ga = g(ta);
             for i in 1..=k {
-                let tb = if i == k { t1 } else { t0 + (t1 - t0) * i as f64 / k as f64 };
+                let tb = if i == k {
+                    t1
+                } else {
+                    t0 + (t1 - t0) * i as f64 / k as f64
+                };
                 let gb = g(tb);
                 if ga > 0.0 && gb <= 0.0 {
                     let (mut lo, mut hi) = (ta, tb);
@@ -228,8 +232,26 @@ where
     }
     let e = |e: diffsol::DiffsolError| e.to_string();
     match method {
-        Method::Bdf => pass(problem.bdf::<LS>().map_err(e)?, t_end, times, y_final, width),
-        Method::Esdirk34 => pass(problem.esdirk34::<LS>().map_err(e)?, t_end, times, y_final, width),
-        Method::TrBdf2 => pass(problem.tr_bdf2::<LS>().map_err(e)?, t_end, times, y_final, width),
+        Method::Bdf => pass(
+            problem.bdf::<LS>().map_err(e)?,
+            t_end,
+            times,
+            y_final,
+            width,
+        ),
+        Method::Esdirk34 => pass(
+            problem.esdirk34::<LS>().map_err(e)?,
+            t_end,
+            times,
+            y_final,
+            width,
+        ),
+        Method::TrBdf2 => pass(
+            problem.tr_bdf2::<LS>().map_err(e)?,
+            t_end,
+            times,
+            y_final,
+            width,
+        ),
     }
 }

@@ -18,7 +18,14 @@ pub fn params(profile: Profile) -> Params {
 
 /// The model, initial state, rtol and per-component atol pneuma's
 /// `simulate` uses for `p` (static spool, 10 states).
-pub fn problem(p: &Params) -> (PneumaticModel<N_STATIC>, SVector<f64, N_STATIC>, f64, SVector<f64, N_STATIC>) {
+pub fn problem(
+    p: &Params,
+) -> (
+    PneumaticModel<N_STATIC>,
+    SVector<f64, N_STATIC>,
+    f64,
+    SVector<f64, N_STATIC>,
+) {
     let m = PneumaticModel::<N_STATIC>::new(p);
     let y0 = m.initial_state();
     let atol = absolute_tolerances::<N_STATIC>(p.simulation.atol_position);

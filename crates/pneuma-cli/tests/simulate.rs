@@ -8,11 +8,28 @@ fn simulate_writes_csv_and_prints_metrics_json() {
     let dir = temp_dir("simulate");
     let csv = dir.join("run.csv");
     let svg = dir.join("run.svg");
-    let out = run_ok(bin().args(["simulate", "--json", "--out"]).arg(&csv).arg("--plot").arg(&svg));
+    let out = run_ok(
+        bin()
+            .args(["simulate", "--json", "--out"])
+            .arg(&csv)
+            .arg("--plot")
+            .arg(&svg),
+    );
     let m: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
     for key in [
-        "settling_time", "settled", "moved_a", "moved_b", "overshoot_pct", "rise_time", "steady_state_error",
-        "y_final", "air_kg_a", "air_kg_b", "steps", "rejected", "rhs_evals",
+        "settling_time",
+        "settled",
+        "moved_a",
+        "moved_b",
+        "overshoot_pct",
+        "rise_time",
+        "steady_state_error",
+        "y_final",
+        "air_kg_a",
+        "air_kg_b",
+        "steps",
+        "rejected",
+        "rhs_evals",
     ] {
         assert!(m.get(key).is_some(), "missing key {key}");
     }
@@ -21,8 +38,13 @@ fn simulate_writes_csv_and_prints_metrics_json() {
     assert_eq!(m["moved_b"], false);
     let text = std::fs::read_to_string(&csv).expect("csv written");
     let mut lines = text.lines();
-    assert_eq!(lines.next(), Some("t,x,x_a,x_b,v_a,v_b,p_a1,p_a2,p_b1,p_b2,u_a,u_b"));
-    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|c| c.parse().expect("number")).collect()).collect();
+    assert_eq!(
+        lines.next(),
+        Some("t,x,x_a,x_b,v_a,v_b,p_a1,p_a2,p_b1,p_b2,u_a,u_b")
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|c| c.parse().expect("number")).collect())
+        .collect();
     assert_eq!(rows.len(), 5001, "t = 0 to 5 s inclusive every 1 ms");
     assert_eq!(rows[0][0], 0.0);
     assert_eq!(rows[5000][0], 5.0);
@@ -37,12 +59,20 @@ fn profile_flag_and_config_file_are_honoured() {
     let dir = temp_dir("simulate-config");
     let cfg = dir.join("c.toml");
     std::fs::write(&cfg, "[cylinder_a]\narea_cap = 64e-5\narea_rod = 45e-5\n").unwrap();
-    let a: serde_json::Value = serde_json::from_slice(&run_ok(bin().args(["simulate", "--json"]).arg(&cfg)).stdout).unwrap();
-    let b: serde_json::Value = serde_json::from_slice(&run_ok(bin().args(["simulate", "--json"])).stdout).unwrap();
+    let a: serde_json::Value =
+        serde_json::from_slice(&run_ok(bin().args(["simulate", "--json"]).arg(&cfg)).stdout)
+            .unwrap();
+    let b: serde_json::Value =
+        serde_json::from_slice(&run_ok(bin().args(["simulate", "--json"])).stdout).unwrap();
     assert_ne!(a["y_final"], b["y_final"]);
-    let p: serde_json::Value =
-        serde_json::from_slice(&run_ok(bin().args(["simulate", "--json", "--profile", "physical"])).stdout).unwrap();
-    assert_eq!(p["moved_a"], false, "physical profile: 294 N < 300 N break-away");
+    let p: serde_json::Value = serde_json::from_slice(
+        &run_ok(bin().args(["simulate", "--json", "--profile", "physical"])).stdout,
+    )
+    .unwrap();
+    assert_eq!(
+        p["moved_a"], false,
+        "physical profile: 294 N < 300 N break-away"
+    );
 }
 
 #[test]
@@ -50,7 +80,10 @@ fn config_errors_exit_2_naming_the_key() {
     let dir = temp_dir("simulate-bad");
     for (text, needle) in [
         ("[cylinder_a]\narea_cap = -1.0\n", "cylinder_a.area_cap"),
-        ("[cylinder_a]\narea_capp = 1.0\n", "did you mean `cylinder_a.area_cap`"),
+        (
+            "[cylinder_a]\narea_capp = 1.0\n",
+            "did you mean `cylinder_a.area_cap`",
+        ),
         ("load_mass = \"heavy\"\n", "load_mass"),
     ] {
         let cfg = dir.join("bad.toml");
@@ -60,7 +93,10 @@ fn config_errors_exit_2_naming_the_key() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(needle), "{err}");
     }
-    let out = bin().args(["simulate", "no-such-file.toml"]).output().unwrap();
+    let out = bin()
+        .args(["simulate", "no-such-file.toml"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no-such-file.toml"));
 }

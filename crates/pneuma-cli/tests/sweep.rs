@@ -25,13 +25,34 @@ fn read(p: &Path) -> Vec<u8> {
 #[test]
 fn l9_sweep_writes_every_output_and_explains_the_differences() {
     let out = temp_dir("l9");
-    run_ok(bin().args(["sweep", "-q", "--out"]).arg(&out).arg(root().join("studies/l9.toml")));
-    for f in ["runs.csv", "analysis.json", "report.md", "main_effects.svg", "responses.svg", "study.toml"] {
+    run_ok(
+        bin()
+            .args(["sweep", "-q", "--out"])
+            .arg(&out)
+            .arg(root().join("studies/l9.toml")),
+    );
+    for f in [
+        "runs.csv",
+        "analysis.json",
+        "report.md",
+        "main_effects.svg",
+        "responses.svg",
+        "study.toml",
+    ] {
         assert!(out.join(f).exists(), "{f} missing");
     }
     let runs = String::from_utf8(read(&out.join("runs.csv"))).unwrap();
     let header: Vec<&str> = runs.lines().next().unwrap().split(',').collect();
-    for col in ["run", "level:P1", "cylinder_a.area_cap", "cylinder_b.stroke", "settling_time", "moved_b", "sn", "status"] {
+    for col in [
+        "run",
+        "level:P1",
+        "cylinder_a.area_cap",
+        "cylinder_b.stroke",
+        "settling_time",
+        "moved_b",
+        "sn",
+        "status",
+    ] {
         assert!(header.contains(&col), "runs.csv lacks {col}");
     }
     assert_eq!(runs.lines().count(), 10);
@@ -44,7 +65,9 @@ fn l9_sweep_writes_every_output_and_explains_the_differences() {
     assert!(a["confirmation"]["simulated_response"].is_number());
     // The runs that do not settle are said to be censored, with reasons.
     let treated = a["treated_runs"].as_array().unwrap();
-    assert!(treated.iter().all(|t| t["treatment"] == "censored-at-t-end" && !t["reason"].as_str().unwrap().is_empty()));
+    assert!(treated.iter().all(
+        |t| t["treatment"] == "censored-at-t-end" && !t["reason"].as_str().unwrap().is_empty()
+    ));
 }
 
 #[test]
@@ -56,7 +79,10 @@ fn outputs_are_byte_identical_for_1_2_and_4_threads() {
         let other = temp_dir(&format!("det-{threads}"));
         sweep(&study, &other, threads);
         for f in ["runs.csv", "analysis.json", "report.md"] {
-            assert!(read(&base.join(f)) == read(&other.join(f)), "{f} differs with {threads} threads");
+            assert!(
+                read(&base.join(f)) == read(&other.join(f)),
+                "{f} differs with {threads} threads"
+            );
         }
     }
 }
@@ -79,7 +105,10 @@ fn killed_sweep_resumes_to_identical_files() {
     let study = slow_study(&dir);
     let full = dir.join("full");
     sweep(&study, &full, "1");
-    let total_lines = String::from_utf8(read(&full.join("runs.csv"))).unwrap().lines().count();
+    let total_lines = String::from_utf8(read(&full.join("runs.csv")))
+        .unwrap()
+        .lines()
+        .count();
     let out = dir.join("killed");
     // Kill at increasing delays until the kill lands mid-sweep (the exact
     // point varies from run to run: that is the randomness of the test).
@@ -98,7 +127,9 @@ fn killed_sweep_resumes_to_identical_files() {
         std::thread::sleep(Duration::from_millis(delay_ms));
         let _ = child.kill(); // SIGKILL
         let _ = child.wait();
-        let lines = std::fs::read_to_string(out.join("runs.csv")).map(|t| t.lines().count()).unwrap_or(0);
+        let lines = std::fs::read_to_string(out.join("runs.csv"))
+            .map(|t| t.lines().count())
+            .unwrap_or(0);
         if lines > 1 && lines < total_lines {
             interrupted = true;
             break;
@@ -106,21 +137,42 @@ fn killed_sweep_resumes_to_identical_files() {
     }
     assert!(interrupted, "never managed to kill the sweep part-way");
     // A torn last line, as a hard kill mid-write would leave.
-    let mut f = std::fs::OpenOptions::new().append(true).open(out.join("runs.csv")).unwrap();
+    let mut f = std::fs::OpenOptions::new()
+        .append(true)
+        .open(out.join("runs.csv"))
+        .unwrap();
     std::io::Write::write_all(&mut f, b"42,1,2,3").unwrap();
     drop(f);
     let resumed = run_ok(
-        bin().args(["sweep", "-q", "--no-plots", "--resume", "--out"]).arg(&out).arg(&study).env("RAYON_NUM_THREADS", "2"),
+        bin()
+            .args(["sweep", "-q", "--no-plots", "--resume", "--out"])
+            .arg(&out)
+            .arg(&study)
+            .env("RAYON_NUM_THREADS", "2"),
     );
     let msg = String::from_utf8_lossy(&resumed.stderr);
     assert!(!msg.contains("(0 resumed)"), "nothing was resumed: {msg}");
     for f in ["runs.csv", "analysis.json", "report.md"] {
-        assert!(read(&full.join(f)) == read(&out.join(f)), "{f} differs after resume");
+        assert!(
+            read(&full.join(f)) == read(&out.join(f)),
+            "{f} differs after resume"
+        );
     }
     // A changed study is refused, naming what changed.
     let changed = dir.join("changed.toml");
-    std::fs::write(&changed, std::fs::read_to_string(&study).unwrap().replace("t_end = 5.0", "t_end = 4.0")).unwrap();
-    let out2 = bin().args(["sweep", "-q", "--no-plots", "--resume", "--out"]).arg(&out).arg(&changed).output().unwrap();
+    std::fs::write(
+        &changed,
+        std::fs::read_to_string(&study)
+            .unwrap()
+            .replace("t_end = 5.0", "t_end = 4.0"),
+    )
+    .unwrap();
+    let out2 = bin()
+        .args(["sweep", "-q", "--no-plots", "--resume", "--out"])
+        .arg(&out)
+        .arg(&changed)
+        .output()
+        .unwrap();
     assert!(!out2.status.success());
     assert!(String::from_utf8_lossy(&out2.stderr).contains("study.t_end"));
 }
@@ -150,17 +202,30 @@ fn failed_runs_are_recorded_with_reasons_and_the_rest_complete() {
         match level {
             2 => {
                 assert_eq!(&r[col("status")], "failed");
-                assert!(r[col("reason")].contains("trial steps"), "{}", &r[col("reason")]);
+                assert!(
+                    r[col("reason")].contains("trial steps"),
+                    "{}",
+                    &r[col("reason")]
+                );
             }
             3 => {
                 assert_eq!(&r[col("status")], "failed");
-                assert!(r[col("reason")].contains("wall-clock"), "{}", &r[col("reason")]);
+                assert!(
+                    r[col("reason")].contains("wall-clock"),
+                    "{}",
+                    &r[col("reason")]
+                );
             }
             _ => assert_ne!(&r[col("status")], "failed"),
         }
     }
     let a: serde_json::Value = serde_json::from_slice(&read(&out.join("analysis.json"))).unwrap();
-    let failed: Vec<&serde_json::Value> = a["treated_runs"].as_array().unwrap().iter().filter(|t| t["status"] == "failed").collect();
+    let failed: Vec<&serde_json::Value> = a["treated_runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|t| t["status"] == "failed")
+        .collect();
     assert_eq!(failed.len(), 6);
     assert!(failed.iter().all(|t| t["treatment"] == "censored-at-t-end"));
     assert_eq!(a["missing_policy"], "censor");
@@ -174,13 +239,25 @@ fn analyze_reproduces_the_paper_tables_from_table_iv() {
         serde_json::from_slice(&read(&root().join("tests/data/golden/paper_l9.json"))).unwrap();
     let dir = temp_dir("analyze");
     let y = dir.join("y.csv");
-    let ys: Vec<String> = golden["inputs"]["y"].as_array().unwrap().iter().map(|v| v.to_string()).collect();
+    let ys: Vec<String> = golden["inputs"]["y"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.to_string())
+        .collect();
     std::fs::write(&y, format!("settling_time\n{}\n", ys.join("\n"))).unwrap();
-    let out = run_ok(bin().args(["analyze", "--design", "L9", "--json", "--responses"]).arg(&y));
+    let out = run_ok(
+        bin()
+            .args(["analyze", "--design", "L9", "--json", "--responses"])
+            .arg(&y),
+    );
     let a: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let close = |ours: &serde_json::Value, theirs: &serde_json::Value, what: &str| {
         let (o, t) = (ours.as_f64().unwrap(), theirs.as_f64().unwrap());
-        assert!((o - t).abs() <= 1e-6 * t.abs().max(1e-3), "{what}: {o} vs {t}");
+        assert!(
+            (o - t).abs() <= 1e-6 * t.abs().max(1e-3),
+            "{what}: {o} vs {t}"
+        );
     };
     for (i, s) in a["sn"].as_array().unwrap().iter().enumerate() {
         close(s, &golden["sn_smaller_is_better_per_trial"][i], "S/N");
@@ -189,12 +266,19 @@ fn analyze_reproduces_the_paper_tables_from_table_iv() {
     for (j, f) in factors.iter().enumerate() {
         let name = format!("P{}", j + 1);
         for l in 0..3 {
-            close(&f["level_means"][l], &golden["response_table_sn"]["level_means"][&name][l], "Table V");
+            close(
+                &f["level_means"][l],
+                &golden["response_table_sn"]["level_means"][&name][l],
+                "Table V",
+            );
             // The paper's printed values, to half a unit of their last decimal.
             let printed = &golden["inputs"]["paper_table_V"][&name][l];
             let decimals = printed.to_string().split('.').nth(1).map_or(0, str::len) as i32;
             let ours = f["level_means"][l].as_f64().unwrap();
-            assert!((ours - printed.as_f64().unwrap()).abs() <= 0.5 * 10f64.powi(-decimals) + 1e-12, "paper's Table V {name}: {ours} vs {printed}");
+            assert!(
+                (ours - printed.as_f64().unwrap()).abs() <= 0.5 * 10f64.powi(-decimals) + 1e-12,
+                "paper's Table V {name}: {ours} vs {printed}"
+            );
         }
         assert_eq!(f["rank"], golden["response_table_sn"]["rank"][&name]);
     }
@@ -217,7 +301,15 @@ fn analyze_reproduces_the_paper_tables_from_table_iv() {
             close(&row["f"], &g["F"], "pooled F");
         }
     }
-    close(&a["predicted_sn"], &golden["prediction"]["predicted_sn_at_opt"], "prediction");
-    close(&a["predicted_mean"], &golden["prediction"]["predicted_mean_at_opt"], "prediction of the mean");
+    close(
+        &a["predicted_sn"],
+        &golden["prediction"]["predicted_sn_at_opt"],
+        "prediction",
+    );
+    close(
+        &a["predicted_mean"],
+        &golden["prediction"]["predicted_mean_at_opt"],
+        "prediction of the mean",
+    );
     assert_eq!(a["optimum_levels"], serde_json::json!([3, 3, 1, 2]));
 }

@@ -165,7 +165,11 @@ fn sample<const N: usize>(
             i += 1;
         }
         // Step ends are exact states, not interpolated ones.
-        let y = if t >= steps[i].t1() { *steps[i].y1() } else { steps[i].eval(t) };
+        let y = if t >= steps[i].t1() {
+            *steps[i].y1()
+        } else {
+            steps[i].eval(t)
+        };
         let (ra, rb) = system.axis_rates(&y);
         tr.t.push(t);
         tr.x.push(y[idx::X_A] + y[idx::X_B]);

@@ -36,14 +36,23 @@ static GLOBAL: Counting = Counting;
 
 /// Steps a built solver `steps` times (or to t_end) and returns the
 /// allocations counted meanwhile and the steps taken.
-fn allocations_while_stepping<const N: usize>(p: &Params, method: Method, t_end: f64, steps: usize) -> (usize, usize)
+fn allocations_while_stepping<const N: usize>(
+    p: &Params,
+    method: Method,
+    t_end: f64,
+    steps: usize,
+) -> (usize, usize)
 where
     nalgebra::Const<N>: nalgebra::DimMin<nalgebra::Const<N>, Output = nalgebra::Const<N>>,
 {
     let model = PneumaticModel::<N>::new(p);
-    let options = SolverOptions::new(p.simulation.rtol, absolute_tolerances::<N>(p.simulation.atol_position))
-        .with_max_steps(10_000_000);
-    let mut solver = Solver::new(method, &model, 0.0, model.initial_state(), t_end, &options).unwrap();
+    let options = SolverOptions::new(
+        p.simulation.rtol,
+        absolute_tolerances::<N>(p.simulation.atol_position),
+    )
+    .with_max_steps(10_000_000);
+    let mut solver =
+        Solver::new(method, &model, 0.0, model.initial_state(), t_end, &options).unwrap();
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     let mut taken = 0;
     for _ in 0..steps {
@@ -66,17 +75,32 @@ fn solver_steps_allocate_nothing() {
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     std::hint::black_box(vec![0u8; 16]);
     assert!(ALLOCATIONS.load(Ordering::SeqCst) > before);
-    let paper = Params { profile: Profile::Paper, ..Params::default() };
-    let physical = Params { profile: Profile::Physical, ..Params::default() };
+    let paper = Params {
+        profile: Profile::Paper,
+        ..Params::default()
+    };
+    let physical = Params {
+        profile: Profile::Physical,
+        ..Params::default()
+    };
     // The whole paper run with Rodas4 (463 steps, rejections included).
-    let (allocs, taken) = allocations_while_stepping::<N_STATIC>(&paper, Method::Rodas4, 5.0, 100_000);
+    let (allocs, taken) =
+        allocations_while_stepping::<N_STATIC>(&paper, Method::Rodas4, 5.0, 100_000);
     assert!(taken > 400, "{taken} steps");
-    assert_eq!(allocs, 0, "Rodas4 paper: {allocs} allocations in {taken} steps");
-    let (allocs, taken) = allocations_while_stepping::<N_STATIC>(&physical, Method::Rodas4, 5.0, 100_000);
+    assert_eq!(
+        allocs, 0,
+        "Rodas4 paper: {allocs} allocations in {taken} steps"
+    );
+    let (allocs, taken) =
+        allocations_while_stepping::<N_STATIC>(&physical, Method::Rodas4, 5.0, 100_000);
     assert!(taken > 50);
-    assert_eq!(allocs, 0, "Rodas4 physical: {allocs} allocations in {taken} steps");
+    assert_eq!(
+        allocs, 0,
+        "Rodas4 physical: {allocs} allocations in {taken} steps"
+    );
     // DOPRI5: a few thousand steps of the stiff start.
-    let (allocs, taken) = allocations_while_stepping::<N_STATIC>(&paper, Method::Dopri5, 5.0, 5_000);
+    let (allocs, taken) =
+        allocations_while_stepping::<N_STATIC>(&paper, Method::Dopri5, 5.0, 5_000);
     assert_eq!(taken, 5_000);
     assert_eq!(allocs, 0, "DOPRI5: {allocs} allocations in {taken} steps");
     // The 12-state model with spool lag.
@@ -85,5 +109,8 @@ fn solver_steps_allocate_nothing() {
     lag.cylinder_b.valve.time_constant = 2e-3;
     let (allocs, taken) = allocations_while_stepping::<N_LAG>(&lag, Method::Rodas4, 1.0, 100_000);
     assert!(taken > 10);
-    assert_eq!(allocs, 0, "Rodas4 with spool lag: {allocs} allocations in {taken} steps");
+    assert_eq!(
+        allocs, 0,
+        "Rodas4 with spool lag: {allocs} allocations in {taken} steps"
+    );
 }

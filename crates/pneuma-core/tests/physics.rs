@@ -33,7 +33,10 @@ fn closed_chamber_keeps_p_v_kappa_constant() {
         (y[idx::P_A1] * v1.powf(kappa), y[idx::P_A2] * v2.powf(kappa))
     };
     let (i1, i2) = invariants(&y);
-    let opts = SolverOptions::new(1e-10, pneuma_core::model::absolute_tolerances::<N_STATIC>(1e-12));
+    let opts = SolverOptions::new(
+        1e-10,
+        pneuma_core::model::absolute_tolerances::<N_STATIC>(1e-12),
+    );
     let mut worst: f64 = 0.0;
     let mut x_range = (f64::INFINITY, f64::NEG_INFINITY);
     integrate(Method::Rodas4, &model, 0.0, y, 0.5, &opts, |s| {
@@ -46,7 +49,10 @@ fn closed_chamber_keeps_p_v_kappa_constant() {
         ControlFlow::Continue(())
     })
     .expect("integration");
-    assert!(x_range.1 - x_range.0 > 0.005, "the piston must actually move: {x_range:?}");
+    assert!(
+        x_range.1 - x_range.0 > 0.005,
+        "the piston must actually move: {x_range:?}"
+    );
     // rtol 1e-10 per step over a few hundred steps (dense output is 3rd
     // order between steps): 1e-7 relative leaves a wide margin.
     assert!(worst < 1e-7, "P V^kappa drifted by {worst:e}");
@@ -64,14 +70,25 @@ fn choked_filling_rises_at_the_analytic_rate() {
     let (_, tr) = simulate_sampled(&p, 5e-5).expect("simulation");
     let c = &p.cylinder_a;
     let g = &p.gas;
-    let rate = g.kappa * g.gas_constant * g.temperature * c.valve.c14 * g.reference_density * c.supply_pressure
+    let rate = g.kappa
+        * g.gas_constant
+        * g.temperature
+        * c.valve.c14
+        * g.reference_density
+        * c.supply_pressure
         / (c.area_cap * c.dead_length);
     for (t, p1) in tr.t.iter().zip(&tr.p_a1) {
-        assert!(*p1 < c.valve.critical_ratio * c.supply_pressure, "still choked");
+        assert!(
+            *p1 < c.valve.critical_ratio * c.supply_pressure,
+            "still choked"
+        );
         let expected = g.atmospheric_pressure + rate * t;
         // The piston moves by < 1e-12 m under 1e12 kg, so the volume is
         // constant to ~1e-10 relative.
-        assert!((p1 - expected).abs() <= 1e-7 * expected, "t = {t}: {p1} vs {expected}");
+        assert!(
+            (p1 - expected).abs() <= 1e-7 * expected,
+            "t = {t}: {p1} vs {expected}"
+        );
     }
     assert!(tr.u_a.iter().all(|&u| u == c.valve.max_voltage));
 }
@@ -89,14 +106,26 @@ fn piston_below_break_away_creeps_within_the_regularisation_bound() {
     let p_atm = p.gas.atmospheric_pressure;
     // Largest force: cap side at supply, rod side at atmosphere (paper
     // profile: no rod-side atmosphere term), seal term at its smallest.
-    let f_max = c.area_cap * c.supply_pressure - c.area_rod * p_atm - f.seal_coefficient * (c.supply_pressure - p_atm);
+    let f_max = c.area_cap * c.supply_pressure
+        - c.area_rod * p_atm
+        - f.seal_coefficient * (c.supply_pressure - p_atm);
     let hold = f.coulomb + f.stribeck * (-1e-3 / f.stribeck_velocity).exp();
-    assert!(f_max < hold, "the premise: {f_max} N below break-away {hold} N");
+    assert!(
+        f_max < hold,
+        "the premise: {f_max} N below break-away {hold} N"
+    );
     let v_bound = f.sign_velocity * (f_max / hold).atanh();
     let v_max = tr.v_b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!(v_max <= v_bound, "creep {v_max:e} m/s above the bound {v_bound:e} m/s");
+    assert!(
+        v_max <= v_bound,
+        "creep {v_max:e} m/s above the bound {v_bound:e} m/s"
+    );
     for (t, x) in tr.t.iter().zip(&tr.x_b) {
-        assert!(x.abs() <= v_bound * t + 1e-12, "t = {t}: x_b = {x:e} beyond {:e}", v_bound * t);
+        assert!(
+            x.abs() <= v_bound * t + 1e-12,
+            "t = {t}: x_b = {x:e} beyond {:e}",
+            v_bound * t
+        );
     }
     // And it does creep: the regularisation is not a hard stick.
     assert!(tr.x_b.last().copied().unwrap_or(0.0) > 0.5 * v_bound * p.simulation.t_end);

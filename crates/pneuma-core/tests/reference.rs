@@ -7,27 +7,38 @@
 //! differences measured here are pneuma's error, plus any disagreement in
 //! the equations themselves.
 
+use nalgebra::SVector;
 use pneuma_core::model::{PneumaticModel, N_STATIC};
 use pneuma_core::ode::OdeSystem;
 use pneuma_core::{simulate_sampled, Params, Profile};
-use nalgebra::SVector;
 
 const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/reference/");
 
 fn read_csv(name: &str) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(format!("{DATA}{name}")).expect("reference csv");
     let mut lines = text.lines();
-    let header = lines.next().expect("header").split(',').map(String::from).collect();
-    let rows = lines.map(|l| l.split(',').map(|c| c.parse().expect("number")).collect()).collect();
+    let header = lines
+        .next()
+        .expect("header")
+        .split(',')
+        .map(String::from)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|c| c.parse().expect("number")).collect())
+        .collect();
     (header, rows)
 }
 
 fn json(name: &str) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(format!("{DATA}{name}")).expect("json")).expect("valid json")
+    serde_json::from_str(&std::fs::read_to_string(format!("{DATA}{name}")).expect("json"))
+        .expect("valid json")
 }
 
 fn params(profile: Profile) -> Params {
-    Params { profile, ..Params::default() }
+    Params {
+        profile,
+        ..Params::default()
+    }
 }
 
 /// Trajectory within 1e-6 m in x (all positions) and 10 Pa in every
@@ -44,7 +55,12 @@ fn compare_trajectory(profile: Profile, file: &str) {
         for (ours, name) in [(&tr.x, "x"), (&tr.x_a, "x_a"), (&tr.x_b, "x_b")] {
             worst_x = worst_x.max((ours[i] - row[col(name)]).abs());
         }
-        for (ours, name) in [(&tr.p_a1, "p_a1"), (&tr.p_a2, "p_a2"), (&tr.p_b1, "p_b1"), (&tr.p_b2, "p_b2")] {
+        for (ours, name) in [
+            (&tr.p_a1, "p_a1"),
+            (&tr.p_a2, "p_a2"),
+            (&tr.p_b1, "p_b1"),
+            (&tr.p_b2, "p_b2"),
+        ] {
             worst_p = worst_p.max((ours[i] - row[col(name)]).abs());
         }
     }
@@ -65,7 +81,10 @@ fn physical_profile_trajectory_matches_independent_reference() {
 
 #[test]
 fn metrics_match_independent_reference() {
-    for (profile, file) in [(Profile::Paper, "paper_metrics.json"), (Profile::Physical, "physical_metrics.json")] {
+    for (profile, file) in [
+        (Profile::Paper, "paper_metrics.json"),
+        (Profile::Physical, "physical_metrics.json"),
+    ] {
         let r = json(file);
         let (run, _) = simulate_sampled(&params(profile), 0.01).expect("simulation");
         let m = &run.metrics;
@@ -75,13 +94,21 @@ fn metrics_match_independent_reference() {
         assert_eq!(m.moved_b, r["moved_b"].as_bool().unwrap());
         assert_eq!(m.settled, r["settled"].as_bool().unwrap());
         // Settling-time target of the performance issue: within 1e-5 s.
-        let close = |ours: Option<f64>, theirs: Option<f64>, tol: f64, what: &str| match (ours, theirs) {
-            (Some(a), Some(b)) => assert!((a - b).abs() <= tol, "{profile:?} {what}: {a} vs {b}"),
-            (None, None) => {}
-            other => panic!("{profile:?} {what}: {other:?}"),
-        };
+        let close =
+            |ours: Option<f64>, theirs: Option<f64>, tol: f64, what: &str| match (ours, theirs) {
+                (Some(a), Some(b)) => {
+                    assert!((a - b).abs() <= tol, "{profile:?} {what}: {a} vs {b}")
+                }
+                (None, None) => {}
+                other => panic!("{profile:?} {what}: {other:?}"),
+            };
         close(m.settling_time, num("settling_time"), 1e-5, "settling_time");
-        close(m.settling_time_raw, num("settling_time_raw"), 1e-5, "settling_time_raw");
+        close(
+            m.settling_time_raw,
+            num("settling_time_raw"),
+            1e-5,
+            "settling_time_raw",
+        );
         close(m.rise_time, num("rise_time"), 1e-5, "rise_time");
         close(m.overshoot_pct, num("overshoot_pct"), 1e-4, "overshoot_pct");
         close(Some(m.y_final), num("y_final"), 1e-6, "y_final");
@@ -101,12 +128,21 @@ fn rhs_matches_independent_reference_at_random_states() {
             _ => Profile::Paper,
         };
         let model = PneumaticModel::<N_STATIC>::new(&params(profile));
-        let vec = |k: &str| SVector::<f64, N_STATIC>::from_iterator(s[k].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()));
+        let vec = |k: &str| {
+            SVector::<f64, N_STATIC>::from_iterator(
+                s[k].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()),
+            )
+        };
         let (y, expected) = (vec("y"), vec("dydt"));
         let got = model.rhs(0.0, &y);
         for i in 0..N_STATIC {
             let tol = 1e-9 * expected[i].abs().max(1e-6);
-            assert!((got[i] - expected[i]).abs() <= tol, "component {i}: {} vs {} at {y:?}", got[i], expected[i]);
+            assert!(
+                (got[i] - expected[i]).abs() <= tol,
+                "component {i}: {} vs {} at {y:?}",
+                got[i],
+                expected[i]
+            );
         }
         n += 1;
     }

@@ -323,7 +323,11 @@ fn full_grid(study: &Study, a: &Analysis, tol: f64, design_records: &[RunRecord]
             settings: study.settings_at_levels(row),
         })
         .collect();
-    let same_grid = study.design.as_ref().is_some_and(|d| d.to_rows() == grid.to_rows()) && design_records.len() == specs.len();
+    let same_grid = study
+        .design
+        .as_ref()
+        .is_some_and(|d| d.to_rows() == grid.to_rows())
+        && design_records.len() == specs.len();
     let mut recs = Vec::with_capacity(specs.len());
     if same_grid {
         recs.extend(design_records.iter().cloned());

@@ -23,6 +23,10 @@ pub fn temp_dir(name: &str) -> PathBuf {
 
 pub fn run_ok(cmd: &mut Command) -> Output {
     let out = cmd.output().expect("run pneuma");
-    assert!(out.status.success(), "pneuma failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "pneuma failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     out
 }

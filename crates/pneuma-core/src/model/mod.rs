@@ -215,7 +215,11 @@ impl<const N: usize> OdeSystem<N> for PneumaticModel<N> {
         self.jacobian_from(&ra, &rb)
     }
 
-    fn rhs_and_jacobian(&self, _t: f64, y: &SVector<f64, N>) -> (SVector<f64, N>, SMatrix<f64, N, N>) {
+    fn rhs_and_jacobian(
+        &self,
+        _t: f64,
+        y: &SVector<f64, N>,
+    ) -> (SVector<f64, N>, SMatrix<f64, N, N>) {
         let (ra, rb) = self.axis_rates(y);
         (self.rhs_from(y, &ra, &rb), self.jacobian_from(&ra, &rb))
     }

@@ -326,7 +326,10 @@ mod tests {
                 let lu = StructuredLu::factor(&j, d, &s).unwrap();
                 let mut u = r;
                 lu.solve_mut(&mut u);
-                assert!((u - expect).norm() <= 1e-12 * expect.norm(), "{d}: {u} {expect}");
+                assert!(
+                    (u - expect).norm() <= 1e-12 * expect.norm(),
+                    "{d}: {u} {expect}"
+                );
                 assert!((w * u - r).norm() <= 1e-12 * r.norm());
             }
         }

@@ -16,7 +16,11 @@ pub trait OdeSystem<const N: usize> {
     /// f(t, y) and df/dy(t, y) together. Implement it when the two share
     /// work (the default evaluates them separately); the results must equal
     /// those of [`OdeSystem::rhs`] and [`OdeSystem::jacobian`].
-    fn rhs_and_jacobian(&self, t: f64, y: &SVector<f64, N>) -> (SVector<f64, N>, SMatrix<f64, N, N>) {
+    fn rhs_and_jacobian(
+        &self,
+        t: f64,
+        y: &SVector<f64, N>,
+    ) -> (SVector<f64, N>, SMatrix<f64, N, N>) {
         (self.rhs(t, y), self.jacobian(t, y))
     }
 

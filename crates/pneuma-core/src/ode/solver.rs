@@ -9,9 +9,9 @@ use super::control::{error_norm, initial_step, StepController};
 use super::dense::DenseStep;
 use super::dopri5::dopri5_step;
 use super::error::SolverError;
+use super::linear::Structure;
 use super::options::{Method, SolverOptions, Stats};
 use super::problem::OdeSystem;
-use super::linear::Structure;
 use super::rosenbrock::rosenbrock_step_structured;
 use super::tableau::RODAS4;
 
