@@ -3,8 +3,8 @@
 //! and read runs.csv-style rows back into [`RunRecord`]s so that records
 //! computed elsewhere can be analysed with [`crate::sweep::finish`].
 
-use crate::runner::{metric_columns, run_one, RunRecord, SimRecord, Status};
-use crate::store::header;
+use crate::runner::{metric_columns, run_one, RunRecord};
+use crate::store;
 use crate::study::Study;
 use rayon::prelude::*;
 
@@ -53,64 +53,14 @@ pub fn records_from_rows<S: AsRef<str>>(
     study: &Study,
     rows: &[Vec<S>],
 ) -> Result<Vec<RunRecord>, ChunkError> {
-    let head = header(study);
-    let columns = metric_columns();
     let conditions = study.noise_conditions.len();
-    let first_metric = head.iter().position(|h| h == &columns[0]).unwrap_or(0);
-    let n_cols = head.len();
     let mut records: Vec<RunRecord> = Vec::new();
     for (i, row) in rows.iter().enumerate() {
         let bad = |reason: &str| ChunkError::BadRow {
             row: i + 1,
             reason: reason.into(),
         };
-        if row.len() != n_cols {
-            return Err(bad(&format!(
-                "{} cells, the study's runs.csv has {n_cols} columns",
-                row.len()
-            )));
-        }
-        let cell = |j: usize| row[j].as_ref();
-        let run: usize = cell(0).parse().map_err(|_| bad("run is not a number"))?;
-        if run == 0 || run > study.runs.len() {
-            return Err(bad("run number outside the design"));
-        }
-        let condition = if conditions > 1 {
-            cell(1).parse().map_err(|_| bad("noise is not a number"))?
-        } else {
-            1
-        };
-        let metrics = (0..columns.len())
-            .map(|k| {
-                let c = cell(first_metric + k);
-                if c.is_empty() {
-                    Ok(None)
-                } else {
-                    c.parse::<f64>()
-                        .map(Some)
-                        .map_err(|_| bad("a metric is not a number"))
-                }
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        let k = first_metric + columns.len();
-        let counter = |j: usize| {
-            cell(k + j)
-                .parse::<u64>()
-                .map_err(|_| bad("a counter is not a number"))
-        };
-        let counters = [counter(0)?, counter(1)?, counter(2)?];
-        let status = match cell(n_cols - 2) {
-            "ok" => Status::Ok,
-            "not-settled" => Status::NotSettled,
-            "failed" => Status::Failed(cell(n_cols - 1).to_string()),
-            _ => return Err(bad("unknown status")),
-        };
-        let sim = SimRecord {
-            condition,
-            metrics,
-            counters,
-            status,
-        };
+        let (run, sim) = store::parse_row(study, row).map_err(|r| bad(&r))?;
         match records.last_mut() {
             Some(last) if last.run == run => last.sims.push(sim),
             _ => {

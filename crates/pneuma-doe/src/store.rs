@@ -171,6 +171,63 @@ impl RunWriter {
     }
 }
 
+/// Parses one runs.csv row (the layout of [`rows`]) into its run number and
+/// simulation record; the error is the reason, for the caller to place.
+pub fn parse_row<S: AsRef<str>>(study: &Study, cells: &[S]) -> Result<(usize, SimRecord), String> {
+    let head_len = header(study).len();
+    if cells.len() != head_len {
+        return Err(format!(
+            "{} cells, the study's runs.csv has {head_len} columns",
+            cells.len()
+        ));
+    }
+    let columns = metric_columns();
+    let cell = |j: usize| cells[j].as_ref();
+    let run: usize = cell(0).parse().map_err(|_| "run is not a number")?;
+    if run == 0 || run > study.runs.len() {
+        return Err("run number outside the design".into());
+    }
+    let noise = study.noise_conditions.len() > 1;
+    let condition = if noise {
+        cell(1).parse().map_err(|_| "noise is not a number")?
+    } else {
+        1
+    };
+    let first_metric =
+        1 + usize::from(noise) + study.file.factors.len() + study.parameter_paths.len();
+    let metrics = (0..columns.len())
+        .map(|k| match cell(first_metric + k) {
+            "" => Ok(None),
+            c => c
+                .parse::<f64>()
+                .map(Some)
+                .map_err(|_| "a metric is not a number".to_string()),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let k = first_metric + columns.len();
+    let counter = |j: usize| {
+        cell(k + j)
+            .parse::<u64>()
+            .map_err(|_| "a counter is not a number".to_string())
+    };
+    let counters = [counter(0)?, counter(1)?, counter(2)?];
+    let status = match cell(head_len - 2) {
+        "ok" => Status::Ok,
+        "not-settled" => Status::NotSettled,
+        "failed" => Status::Failed(cell(head_len - 1).to_string()),
+        _ => return Err("unknown status".into()),
+    };
+    Ok((
+        run,
+        SimRecord {
+            condition,
+            metrics,
+            counters,
+            status,
+        },
+    ))
+}
+
 /// Complete runs found in an existing runs.csv, and the byte length that
 /// holds exactly them (anything after, such as a torn line, is dropped).
 pub struct Existing {
@@ -184,8 +241,6 @@ pub fn read_existing(path: &Path, study: &Study) -> Result<Existing, StoreError>
     let p = path.display().to_string();
     let head = header(study);
     let conditions = study.noise_conditions.len();
-    let columns = metric_columns();
-    let first_metric = head.iter().position(|h| h == &columns[0]).unwrap_or(0);
     // Only lines ending in a newline are complete.
     let mut lines = Vec::new();
     let mut offset = 0u64;
@@ -228,48 +283,7 @@ pub fn read_existing(path: &Path, study: &Study) -> Result<Existing, StoreError>
             line: n + 1,
             reason: reason.into(),
         };
-        let run: usize = cells[0].parse().map_err(|_| bad("run is not a number"))?;
-        if run == 0 || run > study.runs.len() {
-            return Err(bad("run number outside the design"));
-        }
-        let condition = if conditions > 1 {
-            cells[1].parse().map_err(|_| bad("noise is not a number"))?
-        } else {
-            1
-        };
-        let metric = |i: usize| -> Result<Option<f64>, StoreError> {
-            let c = &cells[first_metric + i];
-            if c.is_empty() {
-                Ok(None)
-            } else {
-                c.parse()
-                    .map(Some)
-                    .map_err(|_| bad("a metric is not a number"))
-            }
-        };
-        let metrics = (0..columns.len())
-            .map(metric)
-            .collect::<Result<Vec<_>, _>>()?;
-        let k = first_metric + columns.len();
-        let counter = |i: usize| {
-            cells[k + i]
-                .parse::<u64>()
-                .map_err(|_| bad("a counter is not a number"))
-        };
-        let counters = [counter(0)?, counter(1)?, counter(2)?];
-        let n_cols = head.len();
-        let status = match cells[n_cols - 2].as_str() {
-            "ok" => Status::Ok,
-            "not-settled" => Status::NotSettled,
-            "failed" => Status::Failed(cells[n_cols - 1].clone()),
-            _ => return Err(bad("unknown status")),
-        };
-        let sim = SimRecord {
-            condition,
-            metrics,
-            counters,
-            status,
-        };
+        let (run, sim) = parse_row(study, &cells).map_err(|r| bad(&r))?;
         let rec = current.get_or_insert_with(|| RunRecord {
             run,
             sims: Vec::new(),
