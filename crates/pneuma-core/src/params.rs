@@ -164,6 +164,10 @@ pub struct EndStops {
     pub stiffness: f64,
     /// Contact damping c_e (N s/m).
     pub damping: f64,
+    /// Beyond MODEL.md: R7 as written lets the damping term pull a piston
+    /// that leaves a stop quickly (k_e pen - c_e v < 0), which a contact
+    /// cannot do. `true` clamps the contact force so it only pushes.
+    pub push_only: bool,
 }
 
 impl Default for EndStops {
@@ -171,6 +175,7 @@ impl Default for EndStops {
         EndStops {
             stiffness: 1e7,
             damping: 2e3,
+            push_only: false,
         }
     }
 }

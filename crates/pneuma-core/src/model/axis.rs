@@ -18,6 +18,7 @@ pub struct AxisModel {
     pub rho0: f64,
     pub stop_stiffness: f64,
     pub stop_damping: f64,
+    pub stop_push_only: bool,
     pub rod_atmosphere: bool,
     pub seal_opposes_motion: bool,
     /// Spool state present (R3 first-order lag).
@@ -74,6 +75,7 @@ impl AxisModel {
             rho0: gas.reference_density,
             stop_stiffness: stops.stiffness,
             stop_damping: stops.damping,
+            stop_push_only: stops.push_only,
             rod_atmosphere,
             seal_opposes_motion,
             lag: cyl.valve.time_constant > 0.0,
@@ -84,12 +86,20 @@ impl AxisModel {
     #[inline(always)]
     fn end_stop(&self, x: f64, v: f64) -> (f64, f64, f64) {
         let (k, c) = (self.stop_stiffness, self.stop_damping);
-        if x < 0.0 {
+        let (f, dx, dv) = if x < 0.0 {
             (-k * x - c * v, -k, -c)
         } else if x > self.cyl.stroke {
             (-k * (x - self.cyl.stroke) - c * v, -k, -c)
         } else {
+            return (0.0, 0.0, 0.0);
+        };
+        // Push-only contact: the lower stop pushes out (f >= 0), the upper
+        // one pushes in (f <= 0); the wrong sign is a pull and is cut.
+        let pulls = if x < 0.0 { f < 0.0 } else { f > 0.0 };
+        if self.stop_push_only && pulls {
             (0.0, 0.0, 0.0)
+        } else {
+            (f, dx, dv)
         }
     }
 

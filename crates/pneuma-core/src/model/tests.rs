@@ -109,6 +109,7 @@ fn jacobian_matches_finite_differences_with_spool_lag_and_dead_band() {
     p.cylinder_b.valve.time_constant = 2e-3;
     p.cylinder_a.valve.dead_band = 0.5;
     p.cylinder_a.friction.stribeck_exponent = 2.0;
+    p.end_stops.push_only = true;
     check_jacobian::<N_LAG>(&p, 3);
 }
 
@@ -122,4 +123,23 @@ fn rest_state_is_an_equilibrium_without_command() {
     let m = PneumaticModel::<N_STATIC>::new(&p);
     let d = m.rhs(0.0, &m.initial_state());
     assert!(d.norm() < 1e-9, "{d:?}");
+}
+
+#[test]
+fn push_only_end_stop_never_pulls() {
+    let mut p = Params::default();
+    // Below the lower stop, leaving it fast: R7 as written pulls back.
+    let mut y = PneumaticModel::<N_STATIC>::new(&p).initial_state();
+    y[idx::X_A] = -1e-5;
+    y[idx::V_A] = 1.0;
+    let (as_written, _) = PneumaticModel::<N_STATIC>::new(&p).axis_rates(&y);
+    p.end_stops.push_only = true;
+    let (push_only, _) = PneumaticModel::<N_STATIC>::new(&p).axis_rates(&y);
+    // k_e pen - c_e v = 1e7 * 1e-5 - 2e3 * 1 = -1900 N: a pull, then cut.
+    assert!(
+        (as_written.force - push_only.force + 1900.0).abs() < 1e-6,
+        "{} {}",
+        as_written.force,
+        push_only.force
+    );
 }
