@@ -16,11 +16,36 @@ use std::time::{Duration, Instant};
 pub enum SimulationError {
     #[error(transparent)]
     Config(#[from] ConfigError),
-    #[error("solver failed: {0}")]
-    Solver(#[from] SolverError),
+    #[error("solver failed: {err}{}", state_text(err))]
+    Solver { err: SolverError },
     /// The run's wall-clock budget (`simulation.max_wall_time`) ran out.
     #[error("wall-clock budget of {limit} s exceeded at t = {t:.6} s")]
     WallClockBudget { t: f64, limit: f64 },
+}
+
+impl From<SolverError> for SimulationError {
+    fn from(err: SolverError) -> Self {
+        SimulationError::Solver { err }
+    }
+}
+
+/// The state at a solver failure, with the state names (SI, Pa absolute).
+fn state_text(e: &SolverError) -> String {
+    const NAMES: [&str; 12] = [
+        "x_a", "v_a", "p_a1", "p_a2", "x_b", "v_b", "p_b1", "p_b2", "air_a", "air_b", "xr_a",
+        "xr_b",
+    ];
+    match e.state() {
+        Some(y) if !y.is_empty() => {
+            let parts: Vec<String> = NAMES
+                .iter()
+                .zip(y)
+                .map(|(n, v)| format!("{n} = {v:.6e}"))
+                .collect();
+            format!("; state there: {}", parts.join(", "))
+        }
+        _ => String::new(),
+    }
 }
 
 /// Result of one run: the metrics and what the integrator did.
