@@ -20,7 +20,14 @@ pub enum SweepError {
     #[error(transparent)]
     Store(#[from] StoreError),
     #[error("analysis: {0}")]
-    Analysis(#[from] AnalysisError),
+    Analysis(AnalysisError),
+}
+
+// By hand, not `#[from]`: a source would make the CLI print it twice.
+impl From<AnalysisError> for SweepError {
+    fn from(e: AnalysisError) -> Self {
+        SweepError::Analysis(e)
+    }
 }
 
 /// Where and how to run.
