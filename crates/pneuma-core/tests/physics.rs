@@ -130,3 +130,37 @@ fn piston_below_break_away_creeps_within_the_regularisation_bound() {
     // And it does creep: the regularisation is not a hard stick.
     assert!(tr.x_b.last().copied().unwrap_or(0.0) > 0.5 * v_bound * p.simulation.t_end);
 }
+
+/// The static break-away check and the dynamic simulation agree: a cylinder
+/// moves exactly when its largest drive force exceeds its break-away
+/// friction (for the paper's three bores, both profiles).
+#[test]
+fn static_break_away_check_predicts_which_cylinder_moves() {
+    use pneuma_core::model::static_force_limits;
+    use pneuma_core::Profile;
+    for profile in [Profile::Paper, Profile::Physical] {
+        for (a1, a2) in [(25e-5, 18e-5), (49e-5, 30e-5), (64e-5, 45e-5)] {
+            let mut p = Params {
+                profile,
+                ..Params::default()
+            };
+            p.cylinder_a.area_cap = a1;
+            p.cylinder_a.area_rod = a2;
+            p.cylinder_b.area_cap = a1;
+            p.cylinder_b.area_rod = a2;
+            let [(da, ha), (db, hb)] = static_force_limits(&p);
+            let run = pneuma_core::simulate(&p).expect("simulation");
+            let m = &run.metrics;
+            assert_eq!(
+                m.moved_a,
+                da > ha,
+                "{profile:?} A {a1}: drive {da} N, hold {ha} N"
+            );
+            assert_eq!(
+                m.moved_b,
+                db > hb,
+                "{profile:?} B {a1}: drive {db} N, hold {hb} N"
+            );
+        }
+    }
+}

@@ -148,12 +148,34 @@ fn differences(out: &mut String, study: &Study, result: &SweepResult) {
     out.push_str(
         "The paper's Table IV cannot be reproduced from its Table I as printed (MODEL.md section 10). \
 With the supply pressures read as gauge (R6) and the friction of Table I (R5: break-away force \
-F_k + F_pr = 300 N, pressure term 3e-6 N/Pa), cylinder B on its 0.1 MPa supply produces at most \
-about A_b1 x 0.1 MPa (25 to 64 N) minus the rod-side force, far below 300 N: it never breaks away, \
-creeps by a fraction of a millimetre under the tanh-regularised friction, and the settling time \
-is that of cylinder A alone, which stops where friction holds it, short of or beyond its share of \
-the setpoint. The engine says so explicitly instead of hiding it:\n\n",
+F_k + F_pr, pressure term 3e-6 N/Pa), a cylinder whose largest static drive force (cap side at \
+supply, rod side at atmosphere) is below its break-away force never leaves rest: it creeps by a \
+fraction of a millimetre under the tanh-regularised friction, and the settling time is that of \
+the other cylinder alone, which stops where friction holds it, short of or beyond its share of \
+the setpoint. Per run (N):\n\n| Run | A drive | A hold | A moved | B drive | B hold | B moved |\n|---|---|---|---|---|---|---|\n",
     );
+    for rec in &result.records {
+        let Some(spec) = study.runs.get(rec.run - 1) else {
+            continue;
+        };
+        let Ok(params) = study.params(spec, 0) else {
+            continue;
+        };
+        let [(da, ha), (db, hb)] = pneuma_core::model::static_force_limits(&params);
+        let flag = |i: usize| match rec.sims.first().and_then(|s| s.metrics[i]) {
+            Some(v) if v != 0.0 => "yes",
+            Some(_) => "no",
+            None => "-",
+        };
+        let _ = writeln!(
+            out,
+            "| {} | {da:.1} | {ha:.0} | {} | {db:.1} | {hb:.0} | {} |",
+            rec.run,
+            flag(ia),
+            flag(ib)
+        );
+    }
+    out.push_str("\nThe engine says so explicitly instead of hiding it:\n\n");
     let list = |v: &[usize]| {
         if v.is_empty() {
             "none".to_string()

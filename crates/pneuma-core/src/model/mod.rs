@@ -251,3 +251,23 @@ pub fn absolute_tolerances<const N: usize>(atol_position: f64) -> SVector<f64, N
 
 #[cfg(test)]
 mod tests;
+
+/// The largest static force each cylinder's pressures can exert outwards,
+/// and the break-away friction that holds it at rest, (drive, hold) in N
+/// for cylinders A and B: cap side at supply, rod side at atmosphere, less
+/// the rod-annulus atmosphere term when that option is on and the seal
+/// friction at that pressure difference. A cylinder whose drive is below
+/// its hold cannot leave rest (MODEL.md section 10).
+pub fn static_force_limits(p: &Params) -> [(f64, f64); 2] {
+    let opts = p.resolved_options();
+    let p_atm = p.gas.atmospheric_pressure;
+    [&p.cylinder_a, &p.cylinder_b].map(|c| {
+        let dp = c.supply_pressure - p_atm;
+        let mut drive =
+            c.area_cap * c.supply_pressure - c.area_rod * p_atm - c.friction.seal_coefficient * dp;
+        if opts.rod_atmosphere {
+            drive -= (c.area_cap - c.area_rod) * p_atm;
+        }
+        (drive, c.friction.coulomb + c.friction.stribeck)
+    })
+}
