@@ -313,3 +313,79 @@ fn analyze_reproduces_the_paper_tables_from_table_iv() {
     );
     assert_eq!(a["optimum_levels"], serde_json::json!([3, 3, 1, 2]));
 }
+
+/// `pneuma analyze` with two replicates per run, every S/N type, against
+/// the golden file's invented replicated L9 (statsmodels/numpy).
+#[test]
+fn analyze_replicates_every_sn_type_against_golden() {
+    let golden: serde_json::Value =
+        serde_json::from_slice(&read(&root().join("tests/data/golden/paper_l9.json"))).unwrap();
+    let r = &golden["replicated_invented_l9"];
+    let dir = temp_dir("analyze-reps");
+    let y = dir.join("reps.csv");
+    let rows: Vec<String> = (0..9)
+        .map(|i| format!("{},{}", r["rep1"][i], r["rep2"][i]))
+        .collect();
+    std::fs::write(&y, rows.join("\n") + "\n").unwrap();
+    for (sn, key) in [
+        ("smaller-is-better", "sn_smaller_is_better"),
+        ("larger-is-better", "sn_larger_is_better"),
+        ("nominal-is-best", "sn_nominal_is_best_II"),
+        ("nominal-is-best-variance", "sn_nominal_is_best_I"),
+        ("nominal-is-best-adjusted", "sn_nominal_is_best_II_adjusted"),
+    ] {
+        let out = run_ok(
+            bin()
+                .args([
+                    "analyze",
+                    "--design",
+                    "L9",
+                    "--json",
+                    "--sn",
+                    sn,
+                    "--responses",
+                ])
+                .arg(&y),
+        );
+        let a: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let g = &r["response_tables"][key];
+        let close = |o: f64, t: f64, what: &str| {
+            assert!(
+                (o - t).abs() <= 1e-6 * t.abs().max(1e-3),
+                "{sn} {what}: {o} vs {t}"
+            )
+        };
+        for i in 0..9 {
+            close(
+                a["sn"][i].as_f64().unwrap(),
+                g["per_trial"][i].as_f64().unwrap(),
+                "S/N",
+            );
+            close(
+                a["means"][i].as_f64().unwrap(),
+                r["per_trial"][i]["mean"].as_f64().unwrap(),
+                "mean",
+            );
+        }
+        for f in a["response_table_sn"]["factors"].as_array().unwrap() {
+            let name = f["factor"].as_str().unwrap();
+            for l in 0..3 {
+                close(
+                    f["level_means"][l].as_f64().unwrap(),
+                    g["level_means"][name][l].as_f64().unwrap(),
+                    "level mean",
+                );
+            }
+            assert_eq!(
+                f["best_level"], g["best_level"][name],
+                "{sn} best level of {name}"
+            );
+            assert_eq!(f["rank"], g["rank"][name], "{sn} rank of {name}");
+        }
+        close(
+            a["predicted_sn"].as_f64().unwrap(),
+            g["predicted_at_best"].as_f64().unwrap(),
+            "prediction",
+        );
+    }
+}
