@@ -389,3 +389,64 @@ fn analyze_replicates_every_sn_type_against_golden() {
         );
     }
 }
+
+/// A seeded Latin hypercube and a user's CSV design run end to end; the
+/// hypercube is the same for the same seed, and a summed air response is
+/// compared on its own scale (no spurious ties).
+#[test]
+fn lhs_and_csv_designs_sweep_end_to_end() {
+    let dir = temp_dir("lhs-csv");
+    let lhs = dir.join("lhs.toml");
+    std::fs::write(
+        &lhs,
+        "[study]\nname = \"lhs\"\ndesign = \"lhs\"\nsamples = 6\nseed = 7\n\n[[factor]]\nname = \"bore\"\n\
+         parameters = [\"cylinder_a.area_cap\", \"cylinder_a.area_rod\"]\nmin = [40e-5, 25e-5]\nmax = [64e-5, 45e-5]\n",
+    )
+    .unwrap();
+    let (a, b) = (dir.join("lhs-a"), dir.join("lhs-b"));
+    sweep(&lhs, &a, "2");
+    sweep(&lhs, &b, "1");
+    let runs = read(&a.join("runs.csv"));
+    assert_eq!(runs, read(&b.join("runs.csv")), "same seed, same sample");
+    let text = String::from_utf8(runs).unwrap();
+    assert_eq!(text.lines().count(), 7);
+    // Every sampled cap area lies in its own sixth of [40e-5, 64e-5].
+    let mut strata: Vec<usize> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: f64 = l.split(',').nth(2).unwrap().parse().unwrap();
+            assert!((40e-5..=64e-5).contains(&v));
+            ((v - 40e-5) / (24e-5 / 6.0)) as usize
+        })
+        .collect();
+    strata.sort_unstable();
+    assert_eq!(strata, vec![0, 1, 2, 3, 4, 5]);
+
+    std::fs::write(dir.join("my.csv"), "P1,P2\n1,1\n2,2\n3,1\n").unwrap();
+    let csv_study = dir.join("csv.toml");
+    std::fs::write(
+        &csv_study,
+        "[study]\nname = \"csvd\"\ndesign = \"csv\"\npath = \"my.csv\"\n\n[[factor]]\nname = \"P1\"\n\
+         parameters = [\"cylinder_a.area_cap\", \"cylinder_a.area_rod\"]\nlevels = [[25e-5, 18e-5], [49e-5, 30e-5], [64e-5, 45e-5]]\n\n\
+         [[factor]]\nname = \"P2\"\nparameters = \"cylinder_a.stroke\"\nlevels = [0.1, 0.2]\n\n\
+         [response]\nmetric = [\"air_kg_a\", \"air_kg_b\"]\n",
+    )
+    .unwrap();
+    let out = dir.join("csv-out");
+    sweep(&csv_study, &out, "2");
+    let a: serde_json::Value = serde_json::from_slice(&read(&out.join("analysis.json"))).unwrap();
+    assert_eq!(a["runs"], 3);
+    assert_eq!(
+        a["ties"],
+        serde_json::json!([]),
+        "4.3e-4 vs 3.9e-4 kg are not a tie"
+    );
+    let levels: Vec<u64> = a["analysis"]["response_table_sn"]["factors"][1]["level_runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert_eq!(levels, vec![2, 1]);
+}

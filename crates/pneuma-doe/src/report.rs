@@ -9,6 +9,15 @@ use crate::study::Study;
 use crate::sweep::SweepResult;
 use std::fmt::Write;
 
+/// A response with 5 significant digits, whatever its unit's scale.
+fn sig(v: Option<f64>) -> String {
+    match v {
+        Some(x) if x != 0.0 && (x.abs() < 1e-2 || x.abs() >= 1e5) => format!("{x:.4e}"),
+        Some(x) => format!("{x:.5}"),
+        None => "-".into(),
+    }
+}
+
 fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("-".into(), |x| format!("{x:.digits$}"))
 }
@@ -242,16 +251,24 @@ pub fn report(study: &Study, result: &SweepResult) -> String {
         _ => None,
     };
 
+    // Levelled designs show each factor's level; a sampled one (lhs) the
+    // sampled value of each parameter.
+    let sampled = study.design.is_none();
+    let columns: Vec<&str> = if sampled {
+        study.parameter_paths.iter().map(String::as_str).collect()
+    } else {
+        f.factors.iter().map(|x| x.name.as_str()).collect()
+    };
     out.push_str("## Responses and S/N ratios (Table IV)\n\n| Run |");
-    for fac in &f.factors {
-        let _ = write!(out, " {} |", fac.name);
+    for c in &columns {
+        let _ = write!(out, " {c} |");
     }
     out.push_str(" response | S/N | status |");
     if let Some(r) = reference {
         let _ = write!(out, " {} response | its S/N |", r.source);
     }
     out.push('\n');
-    out.push_str(&"|---".repeat(f.factors.len() + 4 + if reference.is_some() { 2 } else { 0 }));
+    out.push_str(&"|---".repeat(columns.len() + 4 + if reference.is_some() { 2 } else { 0 }));
     out.push_str("|\n");
     let sn_by_run: std::collections::BTreeMap<usize, f64> = result
         .analysis
@@ -267,15 +284,29 @@ pub fn report(study: &Study, result: &SweepResult) -> String {
     for (i, rec) in result.records.iter().enumerate() {
         let spec = &study.runs[rec.run - 1];
         let _ = write!(out, "| {} |", rec.run);
-        for l in &spec.levels {
-            let _ = write!(out, " {} |", l.map_or("-".into(), |l| l.to_string()));
+        let cells: Vec<String> = if sampled {
+            spec.settings.iter().map(|(_, v)| sig(Some(*v))).collect()
+        } else {
+            spec.levels
+                .iter()
+                .map(|l| l.map_or("-".into(), |l| l.to_string()))
+                .collect()
+        };
+        for c in cells {
+            let _ = write!(out, " {c} |");
         }
         let status: Vec<&str> = rec.sims.iter().map(|s| s.status.label()).collect();
         let _ = write!(
             out,
             " {} | {} | {} |",
-            opt(result.run_responses[i], 4),
-            opt(sn_by_run.get(&rec.run).copied(), 5),
+            sig(result.run_responses[i]),
+            opt(
+                sn_by_run
+                    .get(&rec.run)
+                    .copied()
+                    .or_else(|| crate::responses::run_sn(study, rec)),
+                5
+            ),
             status.join(", ")
         );
         if let Some(r) = reference {
@@ -303,6 +334,14 @@ pub fn report(study: &Study, result: &SweepResult) -> String {
     }
     let Some(a) = &result.analysis else {
         out.push_str("No response table: the design is sampled (lhs), not levelled.\n");
+        let best = result
+            .records
+            .iter()
+            .filter_map(|r| crate::responses::run_sn(study, r).map(|sn| (sn, r.run)))
+            .max_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)));
+        if let Some((sn, run)) = best {
+            let _ = writeln!(out, "\nBest run by S/N: run {run} ({sn:.5} dB).");
+        }
         return out;
     };
     let levels = study

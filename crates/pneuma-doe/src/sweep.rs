@@ -106,13 +106,24 @@ pub struct SweepResult {
 }
 
 /// Responses closer than this are not distinguishable by the solver: a
-/// conservative multiple of the relative tolerance times the horizon.
-fn tie_tolerance(study: &Study) -> f64 {
+/// conservative multiple of the relative tolerance times the response's
+/// scale, which for a time (settling, rise) is the horizon and otherwise
+/// the largest response seen.
+fn tie_tolerance(study: &Study, responses: &[Option<f64>]) -> f64 {
     let rtol = study
         .params(&study.runs[0], 0)
         .map(|p| p.simulation.rtol)
         .unwrap_or(1e-6);
-    10.0 * rtol * study.t_end()
+    let is_time = study.metrics.len() == 1 && study.metrics[0].contains("_time");
+    let scale = if is_time {
+        study.t_end()
+    } else {
+        responses
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, v| m.max(v.abs()))
+    };
+    10.0 * rtol * scale
 }
 
 /// Runs a study into `options.out_dir`, calling `progress(done, total)`.
@@ -198,7 +209,7 @@ pub fn finish(
         .collect();
     let names: Vec<&str> = study.file.factors.iter().map(|f| f.name.as_str()).collect();
     let sn_type = study.file.response.sn;
-    let tol = tie_tolerance(study);
+    let tol = tie_tolerance(study, &run_means);
     let analysis = match &study.design {
         Some(d) => Some(analyze(d, &names, &responses, sn_type)?),
         None => None,
