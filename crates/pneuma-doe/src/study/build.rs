@@ -1,0 +1,308 @@
+//! Validation and construction helpers of a study: factor checks, the
+//! design a study names, sampled (lhs) runs, and error key prefixes.
+
+use super::file::{FactorSpec, StudyFile};
+use super::{bad, RunSpec, Setting};
+use crate::design::{self, Design};
+use pneuma_core::config::{self, ConfigError};
+
+/// A deserialisation error of the study file as a `ConfigError` that names
+/// the full key path: serde's path already ends in an unknown field, and
+/// stops at the table of a missing one.
+pub(super) fn serde_error(path: String, reason: String) -> ConfigError {
+    let path = if path == "." { String::new() } else { path };
+    let join = |field: &str| {
+        if path.is_empty() {
+            field.to_string()
+        } else if path == field || path.ends_with(&format!(".{field}")) {
+            path.clone()
+        } else {
+            format!("{path}.{field}")
+        }
+    };
+    // Backquoted names: the field first, then the expected ones.
+    let names: Vec<&str> = reason.split('`').skip(1).step_by(2).collect();
+    if reason.starts_with("unknown field `") {
+        let field = names.first().copied().unwrap_or("");
+        let key = join(field);
+        let parent = key.rsplit_once('.').map(|(p, _)| p);
+        let suggestion = names
+            .iter()
+            .skip(1)
+            .map(|c| (strsim::damerau_levenshtein(field, c), *c))
+            .filter(|(d, c)| *d <= 3.max(c.len() / 3))
+            .min()
+            .map(|(_, c)| parent.map_or(c.to_string(), |p| format!("{p}.{c}")));
+        return ConfigError::UnknownKey { key, suggestion };
+    }
+    if reason.starts_with("missing field `") {
+        let field = names.first().copied().unwrap_or("");
+        return ConfigError::WrongType {
+            key: join(field),
+            reason: "is required but missing".into(),
+        };
+    }
+    let key = if path.is_empty() {
+        "(top level)".into()
+    } else {
+        path
+    };
+    ConfigError::WrongType { key, reason }
+}
+
+pub(super) fn prefix_key(e: ConfigError, prefix: &str) -> ConfigError {
+    match e {
+        ConfigError::Invalid { key, value, reason } => ConfigError::Invalid {
+            key: format!("{prefix}: {key}"),
+            value,
+            reason,
+        },
+        ConfigError::UnknownKey { key, suggestion } => ConfigError::UnknownKey {
+            key: format!("{prefix}.{key}"),
+            suggestion,
+        },
+        ConfigError::WrongType { key, reason } => ConfigError::WrongType {
+            key: format!("{prefix}.{key}"),
+            reason,
+        },
+        other => other,
+    }
+}
+
+/// Checks names, paths and level shapes; returns each factor's paths.
+pub(super) fn check_factors(
+    factors: &[FactorSpec],
+    table: &str,
+    sampled: bool,
+) -> Result<Vec<Vec<String>>, ConfigError> {
+    let mut out = Vec::new();
+    for (i, f) in factors.iter().enumerate() {
+        let key = |k: &str| format!("{table}[{i}].{k}");
+        if f.name.trim().is_empty() {
+            return Err(bad(key("name"), "\"\"", "must not be empty"));
+        }
+        let paths = f.parameters.to_vec();
+        if paths.is_empty() {
+            return Err(bad(
+                key("parameters"),
+                "[]",
+                "a factor must set at least one parameter",
+            ));
+        }
+        for p in &paths {
+            config::is_parameter_path(p).map_err(|e| match e {
+                ConfigError::UnknownKey { suggestion, .. } => ConfigError::UnknownKey {
+                    key: format!("{} = {p} (no such parameter)", key("parameters")),
+                    suggestion,
+                },
+                ConfigError::WrongType { reason, .. } => bad(key("parameters"), p, reason),
+                other => other,
+            })?;
+            if p == "profile"
+                || p.starts_with("options.")
+                || p == "simulation.method"
+                || p == "simulation.band_centre"
+            {
+                return Err(bad(key("parameters"), p, "is not a numeric parameter"));
+            }
+        }
+        if sampled && !f.levels.is_empty() && f.min.is_some() && f.max.is_some() {
+            return Err(bad(
+                key("levels"),
+                "",
+                "an lhs factor is sampled between `min` and `max`, not at levels",
+            ));
+        }
+        if !sampled && (f.min.is_some() || f.max.is_some()) {
+            return Err(bad(
+                key("min"),
+                "",
+                "only lhs factors take `min` and `max`; give `levels`",
+            ));
+        }
+        if sampled {
+            let (lo, hi) = match (&f.min, &f.max) {
+                (Some(a), Some(b)) => (a.to_vec(), b.to_vec()),
+                _ => {
+                    return Err(bad(
+                        key("min"),
+                        "",
+                        "an lhs factor needs `min` and `max` (it is sampled, not levelled)",
+                    ))
+                }
+            };
+            if lo.len() != paths.len() || hi.len() != paths.len() {
+                return Err(bad(
+                    key("min"),
+                    format!("{lo:?}"),
+                    format!("needs one bound per parameter ({})", paths.len()),
+                ));
+            }
+            if lo.iter().chain(&hi).any(|v| !v.is_finite())
+                || lo.iter().zip(&hi).any(|(a, b)| a > b)
+            {
+                return Err(bad(
+                    key("max"),
+                    format!("{hi:?}"),
+                    "bounds must be finite with min <= max",
+                ));
+            }
+        } else {
+            if f.levels.is_empty() {
+                return Err(bad(
+                    key("levels"),
+                    "[]",
+                    "a factor needs at least one level",
+                ));
+            }
+            for (l, lv) in f.levels.iter().enumerate() {
+                let vals = lv.to_vec();
+                if vals.len() != paths.len() {
+                    return Err(bad(
+                        format!("{}[{l}]", key("levels")),
+                        format!("{vals:?}"),
+                        format!("needs {} value(s), one per parameter", paths.len()),
+                    ));
+                }
+                if let Some(v) = vals.iter().find(|v| !v.is_finite()) {
+                    return Err(bad(
+                        format!("{}[{l}]", key("levels")),
+                        v.to_string(),
+                        "must be a finite number",
+                    ));
+                }
+            }
+        }
+        out.push(paths);
+    }
+    Ok(out)
+}
+
+pub(super) fn settings_at(
+    factors: &[FactorSpec],
+    paths: &[Vec<String>],
+    levels: &[usize],
+) -> Vec<Setting> {
+    let mut out = Vec::new();
+    for ((f, ps), &l) in factors.iter().zip(paths).zip(levels) {
+        let vals = f.levels[l - 1].to_vec();
+        out.extend(ps.iter().cloned().zip(vals));
+    }
+    out
+}
+
+pub(super) fn build_design(
+    file: &StudyFile,
+    level_counts: &[usize],
+    dir: &std::path::Path,
+) -> Result<Design, ConfigError> {
+    let s = &file.study;
+    let to_err = |e: design::DesignError| bad("study.design", &s.design, e.to_string());
+    let d = s.design.to_ascii_lowercase();
+    if d == "full-factorial" {
+        return design::full_factorial(level_counts).map_err(to_err);
+    }
+    if d == "csv" {
+        let path = s
+            .path
+            .as_ref()
+            .ok_or_else(|| bad("study.path", "", "a csv design needs `path`"))?;
+        let full = dir.join(path);
+        let text =
+            std::fs::read_to_string(&full).map_err(|e| bad("study.path", path, e.to_string()))?;
+        let csv =
+            design::read_csv_design(&text).map_err(|e| bad("study.path", path, e.to_string()))?;
+        let d = csv.design;
+        if d.n_factors() != level_counts.len() {
+            return Err(bad(
+                "study.path",
+                path,
+                format!(
+                    "has {} columns for {} factors",
+                    d.n_factors(),
+                    level_counts.len()
+                ),
+            ));
+        }
+        for (j, (&have, &want)) in d.level_counts().iter().zip(level_counts).enumerate() {
+            if have > want {
+                return Err(bad(
+                    "study.path",
+                    path,
+                    format!(
+                        "column {} uses level {have} but factor has {want} levels",
+                        j + 1
+                    ),
+                ));
+            }
+        }
+        return Ok(d);
+    }
+    let array = design::orthogonal::lookup(&s.design).map_err(to_err)?;
+    let explicit: Option<Vec<usize>> = if file.factors.iter().any(|f| f.column.is_some()) {
+        Some(
+            file.factors
+                .iter()
+                .enumerate()
+                .map(|(i, f)| {
+                    f.column.ok_or_else(|| {
+                        bad(
+                            format!("factor[{i}].column"),
+                            "",
+                            "give a column for every factor or for none",
+                        )
+                    })
+                })
+                .collect::<Result<_, _>>()?,
+        )
+    } else {
+        None
+    };
+    array
+        .assign(level_counts.len(), level_counts, explicit.as_deref())
+        .map_err(to_err)
+}
+
+/// Most samples of an `lhs` design (every run is validated and stored).
+pub const MAX_LHS_SAMPLES: usize = 1_000_000;
+
+pub(super) fn lhs_runs(
+    file: &StudyFile,
+    paths: &[Vec<String>],
+) -> Result<Vec<RunSpec>, ConfigError> {
+    let s = &file.study;
+    let n = s
+        .samples
+        .filter(|&n| n > 0)
+        .ok_or_else(|| bad("study.samples", "", "an lhs design needs samples >= 1"))?;
+    if n > MAX_LHS_SAMPLES {
+        return Err(bad(
+            "study.samples",
+            n.to_string(),
+            format!("an lhs design takes at most {MAX_LHS_SAMPLES} samples"),
+        ));
+    }
+    let seed = s.seed.unwrap_or(0);
+    let u = design::latin_hypercube(n, file.factors.len(), seed)
+        .map_err(|e| bad("study.samples", n.to_string(), e.to_string()))?;
+    Ok(u.iter()
+        .enumerate()
+        .map(|(i, point)| {
+            let mut settings = Vec::new();
+            for ((f, ps), &x) in file.factors.iter().zip(paths).zip(point) {
+                let (lo, hi) = (
+                    f.min.as_ref().map(|v| v.to_vec()).unwrap_or_default(),
+                    f.max.as_ref().map(|v| v.to_vec()).unwrap_or_default(),
+                );
+                for (k, p) in ps.iter().enumerate() {
+                    settings.push((p.clone(), lo[k] + x * (hi[k] - lo[k])));
+                }
+            }
+            RunSpec {
+                run: i + 1,
+                levels: vec![None; file.factors.len()],
+                settings,
+            }
+        })
+        .collect())
+}

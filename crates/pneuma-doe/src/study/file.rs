@@ -1,0 +1,131 @@
+//! The study file as written: the serde types of its tables.
+
+use crate::analysis::SnType;
+use pneuma_core::Profile;
+use serde::{Deserialize, Serialize};
+use toml::Table;
+
+/// How the analysis treats a run without a response value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum MissingPolicy {
+    /// Time responses of runs that did not settle/move (or failed) count as
+    /// t_end: a right-censored value, the conservative choice.
+    #[default]
+    Censor,
+    /// Such runs are left out of the analysis.
+    Exclude,
+}
+
+/// One value or a list (a factor may set several parameters at once).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum OneOrMany<T> {
+    One(T),
+    Many(Vec<T>),
+}
+
+impl<T: Clone> OneOrMany<T> {
+    pub fn to_vec(&self) -> Vec<T> {
+        match self {
+            OneOrMany::One(v) => vec![v.clone()],
+            OneOrMany::Many(v) => v.clone(),
+        }
+    }
+}
+
+/// `[study]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudySection {
+    pub name: String,
+    /// `L4` ... `L27`, `full-factorial`, `lhs` or `csv`.
+    pub design: String,
+    /// `lhs`: number of samples.
+    pub samples: Option<usize>,
+    /// `lhs`: random seed.
+    pub seed: Option<u64>,
+    /// `csv`: path of the design file, relative to the study file.
+    pub path: Option<String>,
+    pub profile: Option<Profile>,
+    /// Horizon (s); overrides `[base] simulation.t_end`.
+    pub t_end: Option<f64>,
+    /// Relative tolerance; overrides `[base] simulation.rtol`.
+    pub rtol: Option<f64>,
+    #[serde(default)]
+    pub missing: MissingPolicy,
+    /// Also run the full grid of the factors' levels and report the truth.
+    #[serde(default)]
+    pub check_full: bool,
+}
+
+/// `[[factor]]` or `[[noise]]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FactorSpec {
+    pub name: String,
+    /// Parameter path(s) this factor sets, e.g. `cylinder_a.stroke`.
+    #[serde(alias = "parameter")]
+    pub parameters: OneOrMany<String>,
+    /// Level values; with several parameters each level is a list.
+    #[serde(default)]
+    pub levels: Vec<OneOrMany<f64>>,
+    /// Explicit 1-based column of the orthogonal array.
+    pub column: Option<usize>,
+    /// `lhs`: lower and upper bound per parameter.
+    pub min: Option<OneOrMany<f64>>,
+    pub max: Option<OneOrMany<f64>>,
+}
+
+/// `[response]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResponseSpec {
+    /// A metric of a run, or a list of metrics that are summed
+    /// (e.g. `["air_kg_a", "air_kg_b"]`).
+    #[serde(default = "default_metric")]
+    pub metric: OneOrMany<String>,
+    #[serde(default = "default_sn")]
+    pub sn: SnType,
+}
+
+fn default_metric() -> OneOrMany<String> {
+    OneOrMany::One("settling_time".into())
+}
+fn default_sn() -> SnType {
+    SnType::SmallerIsBetter
+}
+
+impl Default for ResponseSpec {
+    fn default() -> Self {
+        ResponseSpec {
+            metric: default_metric(),
+            sn: default_sn(),
+        }
+    }
+}
+
+/// `[reference]`: published responses to print beside ours (e.g. the
+/// paper's Table IV), in run order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceSpec {
+    pub source: String,
+    pub response: Vec<f64>,
+}
+
+/// The study file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    pub study: StudySection,
+    #[serde(default)]
+    pub base: Table,
+    #[serde(default, rename = "factor")]
+    pub factors: Vec<FactorSpec>,
+    #[serde(default, rename = "noise")]
+    pub noise: Vec<FactorSpec>,
+    #[serde(default)]
+    pub response: ResponseSpec,
+    pub reference: Option<ReferenceSpec>,
+}
