@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Independent Python reference implementation of the pneuma model.
 
-Written from /work/shared/MODEL.md (the physics specification) alone, without
+Written from the shared MODEL.md (the physics specification) alone, without
 reading the Rust engine, so that the two can be checked against each other.
 Only numpy and scipy are used.
 
