@@ -1,0 +1,161 @@
+//! `pneuma.sweep`, and the chunk functions behind `pneuma.distributed`.
+
+#[allow(unused_imports)]
+use super::*;
+
+// ---------------------------------------------------------------- sweeps
+
+/// Text columns of runs.csv; every other column is a number (or empty).
+pub(crate) const TEXT_COLUMNS: [&str; 3] = ["treatment", "status", "reason"];
+
+/// A finished sweep: `runs` (runs.csv as columns), `analysis`
+/// (analysis.json as a dict) and `rows` (runs.csv cells as text).
+#[pyclass(module = "pneuma", name = "SweepResult", frozen)]
+pub(crate) struct PySweepResult {
+    /// runs.csv column names, in order.
+    #[pyo3(get)]
+    columns: Py<PyList>,
+    /// One entry per column: float numpy arrays (NaN where empty) or lists of str.
+    #[pyo3(get)]
+    runs: Py<PyDict>,
+    /// The content of analysis.json.
+    #[pyo3(get)]
+    analysis: Py<PyAny>,
+    /// The runs.csv rows as text (bit-exact numbers).
+    #[pyo3(get)]
+    rows: Py<PyList>,
+}
+
+#[pymethods]
+impl PySweepResult {
+    /// `runs` as a pandas DataFrame (needs pandas).
+    pub(crate) fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("columns", self.columns.bind(py))?;
+        py.import("pandas")?
+            .getattr("DataFrame")?
+            .call((self.runs.bind(py),), Some(&kwargs))
+    }
+
+    pub(crate) fn __repr__(&self, py: Python<'_>) -> String {
+        let a = self.analysis.bind(py);
+        let get = |k: &str| {
+            a.get_item(k)
+                .ok()
+                .and_then(|v| v.repr().ok().map(|r| r.to_string()))
+                .unwrap_or_else(|| "?".into())
+        };
+        format!("SweepResult(study={}, runs={})", get("study"), get("runs"))
+    }
+}
+
+pub(crate) fn sweep_output(
+    py: Python<'_>,
+    study: &CoreStudy,
+    result: &SweepResult,
+) -> PyResult<PySweepResult> {
+    let header = store::header(study);
+    let rows: Vec<Vec<String>> = result
+        .records
+        .iter()
+        .flat_map(|r| store::rows(study, r))
+        .collect();
+    let runs = PyDict::new(py);
+    for (j, name) in header.iter().enumerate() {
+        if TEXT_COLUMNS.contains(&name.as_str()) {
+            let cells: Vec<&str> = rows.iter().map(|r| r[j].as_str()).collect();
+            runs.set_item(name, PyList::new(py, cells)?)?;
+        } else {
+            let values: Vec<f64> = rows
+                .iter()
+                .map(|r| r[j].parse::<f64>().unwrap_or(f64::NAN))
+                .collect();
+            runs.set_item(name, values.into_pyarray(py))?;
+        }
+    }
+    let analysis = serde_json::to_value(result).unwrap_or_default();
+    Ok(PySweepResult {
+        columns: PyList::new(py, &header)?.unbind(),
+        runs: runs.unbind(),
+        analysis: json_to_py(py, &analysis)?.unbind(),
+        rows: PyList::new(py, rows)?.unbind(),
+    })
+}
+
+/// Runs `work` in a dedicated rayon pool of `threads` threads (or in the
+/// global pool), without the GIL.
+pub(crate) fn in_pool<T: Send>(
+    py: Python<'_>,
+    threads: Option<usize>,
+    work: impl FnOnce() -> Result<T> + Send,
+) -> Result<T> {
+    py.detach(|| match threads {
+        None => work(),
+        Some(n) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n.max(1))
+                .build()
+                .map_err(|e| Error::Solver(format!("cannot start {n} threads: {e}")))?;
+            pool.install(work)
+        }
+    })
+}
+
+/// Runs every run of a study, then the analysis, the confirmation run and
+/// (when asked or when the study says `check_full`) the full grid, exactly
+/// as `pneuma sweep` does, without writing files.
+#[pyfunction]
+#[pyo3(signature = (study, threads=None, check_full=false))]
+pub(crate) fn sweep(
+    py: Python<'_>,
+    study: &Study,
+    threads: Option<usize>,
+    check_full: bool,
+) -> PyResult<PySweepResult> {
+    let s = study.inner.clone();
+    let full = check_full || s.file.study.check_full;
+    let result = in_pool(py, threads, || {
+        let records = chunks::run_all(&s);
+        Ok(finish(&s, records, 0, full)?)
+    })?;
+    sweep_output(py, &s, &result)
+}
+
+/// Runs the given 1-based runs of a study (one chunk of a distributed
+/// sweep) and returns their runs.csv rows (text, bit-exact numbers).
+#[pyfunction]
+#[pyo3(signature = (study, runs, threads=None))]
+pub(crate) fn run_chunk(
+    py: Python<'_>,
+    study: &Study,
+    runs: Vec<usize>,
+    threads: Option<usize>,
+) -> PyResult<Vec<Vec<String>>> {
+    let s = study.inner.clone();
+    let rows = in_pool(py, threads, || {
+        let recs: Vec<RunRecord> = chunks::run_subset(&s, &runs)?;
+        Ok(recs.iter().flat_map(|r| store::rows(&s, r)).collect())
+    })?;
+    Ok(rows)
+}
+
+/// The analysis of a sweep whose runs were computed elsewhere: `rows` are
+/// runs.csv rows (as `run_chunk` returns them) covering every run once.
+#[pyfunction]
+#[pyo3(signature = (study, rows, threads=None, check_full=false))]
+pub(crate) fn finish_rows(
+    py: Python<'_>,
+    study: &Study,
+    rows: Vec<Vec<String>>,
+    threads: Option<usize>,
+    check_full: bool,
+) -> PyResult<PySweepResult> {
+    let s = study.inner.clone();
+    let full = check_full || s.file.study.check_full;
+    let result = in_pool(py, threads, || {
+        let records = chunks::records_from_rows(&s, &rows)?;
+        let records = chunks::complete_in_order(&s, records)?;
+        Ok(finish(&s, records, 0, full)?)
+    })?;
+    sweep_output(py, &s, &result)
+}
