@@ -354,7 +354,7 @@ mod tests {
             t_end,
             &opts,
             |s| {
-                steps.push(s.clone());
+                steps.push(*s);
                 ControlFlow::Continue(())
             },
         )

@@ -139,7 +139,7 @@ where
         sim.t_end,
         &options,
         |s| {
-            steps.push(s.clone());
+            steps.push(*s);
             match budget {
                 Some(b) if started.elapsed() > b => {
                     out_of_time = Some(s.t1());

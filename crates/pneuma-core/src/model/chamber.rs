@@ -16,6 +16,9 @@ pub struct PressureRate {
 ///
 /// R4: the printed `R mdot` lacks the temperature; `r_t0` = R T0 restores it.
 /// `d_mdot_d_p` is the derivative of the inflow w.r.t. this pressure.
+// A pressure rate depends on exactly these quantities; a struct for them
+// would only rename the arguments.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn cap_side(
     kappa: f64,
@@ -41,6 +44,7 @@ pub fn cap_side(
 }
 
 /// Rod side: V2 = A2 (l + l0 - x), dP2/dt = kappa/V2 (-R T0 mdot_out + P2 A2 v).
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn rod_side(
     kappa: f64,
