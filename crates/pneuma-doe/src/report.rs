@@ -402,31 +402,13 @@ pub fn report(study: &Study, result: &SweepResult) -> String {
         );
     }
     out.push_str("## Analysis of variance (Table VI)\n\n");
-    if let Some(r) = &a.regression_on_means {
-        regression_md(&mut out, "Regression ANOVA on the mean response", r);
-    }
-    if let Some(r) = ref_analysis
-        .as_ref()
-        .and_then(|r| r.regression_on_means.as_ref())
-    {
-        regression_md(
-            &mut out,
-            "The same computed from the published responses",
-            r,
-        );
-    }
-    if let Some(r) = &a.regression_on_sn {
-        regression_md(&mut out, "Regression ANOVA on S/N", r);
-    }
-    if let Some(c) = &a.categorical_on_means {
-        categorical_md(&mut out, "Categorical ANOVA on the mean response", c);
-    }
-    if let Some(c) = &a.categorical_on_sn {
-        categorical_md(&mut out, "Categorical ANOVA on S/N", c);
-    }
-    for n in &a.notes {
-        let _ = writeln!(out, "Note: {n}\n");
-    }
+    anova_md(
+        &mut out,
+        a,
+        ref_analysis
+            .as_ref()
+            .and_then(|r| r.regression_on_means.as_ref()),
+    );
     out
 }
 
@@ -453,14 +435,30 @@ pub fn analysis_md(a: &Analysis, levels: usize) -> String {
         a.predicted_sn,
         a.predicted_mean
     );
+    anova_md(&mut out, a, None);
+    out
+}
+
+/// Both ANOVAs of an analysis, on the means and on S/N, with the
+/// regression of a published response beside ours when given, and any
+/// note on a table that could not be computed.
+fn anova_md(out: &mut String, a: &Analysis, published: Option<&RegressionAnova>) {
     if let Some(r) = &a.regression_on_means {
-        regression_md(&mut out, "Regression ANOVA on the mean response", r);
+        regression_md(out, "Regression ANOVA on the mean response", r);
+    }
+    if let Some(r) = published {
+        regression_md(out, "The same computed from the published responses", r);
+    }
+    if let Some(r) = &a.regression_on_sn {
+        regression_md(out, "Regression ANOVA on S/N", r);
     }
     if let Some(c) = &a.categorical_on_means {
-        categorical_md(&mut out, "Categorical ANOVA on the mean response", c);
+        categorical_md(out, "Categorical ANOVA on the mean response", c);
     }
     if let Some(c) = &a.categorical_on_sn {
-        categorical_md(&mut out, "Categorical ANOVA on S/N", c);
+        categorical_md(out, "Categorical ANOVA on S/N", c);
     }
-    out
+    for n in &a.notes {
+        let _ = writeln!(out, "Note: {n}\n");
+    }
 }
