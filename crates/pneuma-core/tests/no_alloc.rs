@@ -3,7 +3,7 @@
 //! dense output) touch no heap. A counting global allocator checks it.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use pneuma_core::model::{absolute_tolerances, PneumaticModel, N_LAG, N_STATIC};
 use pneuma_core::ode::{Method, Solver, SolverOptions};
@@ -11,22 +11,35 @@ use pneuma_core::{Params, Profile};
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations made by this thread. Counting per thread keeps the test
+    /// harness's own threads (output capture, timers) out of the count;
+    /// const-initialised, so reading it never allocates.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count_one() {
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count_one();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count_one();
         unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count_one();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -53,7 +66,7 @@ where
     .with_max_steps(10_000_000);
     let mut solver =
         Solver::new(method, &model, 0.0, model.initial_state(), t_end, &options).unwrap();
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     let mut taken = 0;
     for _ in 0..steps {
         match solver.step().unwrap() {
@@ -64,17 +77,16 @@ where
             None => break,
         }
     }
-    (ALLOCATIONS.load(Ordering::SeqCst) - before, taken)
+    (allocations() - before, taken)
 }
 
-// One test function: the counter is global, so parallel tests would
-// count each other's allocations.
+// The counter is per thread, so only this test's own allocations count.
 #[test]
 fn solver_steps_allocate_nothing() {
     // The counter is live.
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     std::hint::black_box(vec![0u8; 16]);
-    assert!(ALLOCATIONS.load(Ordering::SeqCst) > before);
+    assert!(allocations() > before);
     let paper = Params {
         profile: Profile::Paper,
         ..Params::default()
