@@ -51,7 +51,7 @@ pub struct RunRecord {
 }
 
 /// The metric columns of runs.csv, in a fixed (alphabetical) order.
-pub fn metric_columns() -> Vec<String> {
+pub fn metric_columns() -> &'static [String] {
     crate::study::metric_names()
 }
 
@@ -190,7 +190,7 @@ mod tests {
     fn metric_values_equal_metric_value_per_column() {
         let p = pneuma_core::Params::default();
         let run = simulate(&p).unwrap();
-        let mut columns = metric_columns();
+        let mut columns = metric_columns().to_vec();
         columns.push("no_such_metric".into());
         let got = metric_values(&run.metrics, &columns);
         for (c, g) in columns.iter().zip(&got) {

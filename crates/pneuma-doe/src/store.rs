@@ -53,7 +53,7 @@ pub fn header(study: &Study) -> Vec<String> {
             .map(|f| format!("level:{}", f.name)),
     );
     h.extend(study.parameter_paths.iter().cloned());
-    h.extend(metric_columns());
+    h.extend(metric_columns().iter().cloned());
     h.extend(
         [
             "steps",

@@ -110,10 +110,7 @@ pub struct SweepResult {
 /// scale, which for a time (settling, rise) is the horizon and otherwise
 /// the largest response seen.
 fn tie_tolerance(study: &Study, responses: &[Option<f64>]) -> f64 {
-    let rtol = study
-        .params(&study.runs[0], 0)
-        .map(|p| p.simulation.rtol)
-        .unwrap_or(1e-6);
+    let rtol = study.rtol();
     let is_time = study.metrics.len() == 1 && study.metrics[0].contains("_time");
     let scale = if is_time {
         study.t_end()

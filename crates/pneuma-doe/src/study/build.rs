@@ -105,6 +105,13 @@ pub(super) fn check_factors(
             {
                 return Err(bad(key("parameters"), p, "is not a numeric parameter"));
             }
+            if p == "simulation.t_end" {
+                return Err(bad(
+                    key("parameters"),
+                    p,
+                    "the horizon must be the same for every run: unsettled runs are censored at it (set it in [study] or [base])",
+                ));
+            }
         }
         if sampled && !f.levels.is_empty() && f.min.is_some() && f.max.is_some() {
             return Err(bad(

@@ -62,11 +62,13 @@ pub(super) fn bad(
 }
 
 /// The names of the metrics a response may use.
-pub fn metric_names() -> Vec<String> {
-    match serde_json::to_value(Metrics::default()) {
+pub fn metric_names() -> &'static [String] {
+    // Read once off the Metrics type: rows, responses and checks use it often.
+    static NAMES: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
+    NAMES.get_or_init(|| match serde_json::to_value(Metrics::default()) {
         Ok(serde_json::Value::Object(m)) => m.keys().cloned().collect(),
         _ => Vec::new(),
-    }
+    })
 }
 
 /// Value of a named metric: numbers as they are, flags as 0/1, None when
@@ -270,9 +272,14 @@ impl Study {
 
     /// Horizon of the runs (s), used to censor time responses.
     pub fn t_end(&self) -> f64 {
-        self.params(&self.runs[0], 0)
-            .map(|p| p.simulation.t_end)
-            .unwrap_or(5.0)
+        // Not a factor (see `build::check_factors`), so the base's holds
+        // for every run.
+        self.base_params.simulation.t_end
+    }
+
+    /// Relative tolerance of the base parameters.
+    pub fn rtol(&self) -> f64 {
+        self.base_params.simulation.rtol
     }
 
     /// Parameters of inner run `r` at noise condition `c`.
