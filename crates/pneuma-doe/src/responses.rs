@@ -3,7 +3,7 @@
 //! S/N ratio of each inner run over its noise conditions.
 
 use crate::analysis::sn_ratio;
-use crate::runner::{metric_columns, RunRecord, SimRecord, Status};
+use crate::runner::{metric_columns, RunRecord, SimRecord};
 use crate::study::{MissingPolicy, Study};
 use serde::Serialize;
 
@@ -37,10 +37,10 @@ pub fn response(study: &Study, sim: &SimRecord) -> (Option<f64>, Treatment) {
             .position(|c| c == m)
             .and_then(|i| sim.metrics[i]);
         match v {
-            // A run that did not settle has no settling time even if the
-            // formula's raw value exists: MODEL.md R8.
-            Some(v) if !(m == "settling_time" && sim.status != Status::Ok) => total += v,
-            _ => missing = true,
+            // Metrics already carry no settling time for a run that did not
+            // settle (MODEL.md R8), and none at all for a failed run.
+            Some(v) => total += v,
+            None => missing = true,
         }
     }
     if !missing {

@@ -115,12 +115,6 @@ pub fn run_one(study: &Study, spec: &RunSpec, columns: &[String]) -> RunRecord {
     }
 }
 
-/// Simulates the given settings once at noise condition 0 (confirmation).
-pub fn simulate_settings(study: &Study, settings: &[(String, f64)]) -> Result<Metrics, String> {
-    let p = study.params_with(settings, 0).map_err(|e| e.to_string())?;
-    simulate(&p).map(|r| r.metrics).map_err(|e| e.to_string())
-}
-
 /// Runs `todo` in parallel and calls `sink` with each record in the order
 /// of `todo`, as soon as all earlier ones have been passed on. A sink error
 /// stops the delivery (the error is returned; workers finish their runs).
