@@ -32,6 +32,15 @@ pub struct Structure<const N: usize> {
     n_blocks: usize,
     /// `order[n_core..]` are the quadrature components.
     n_core: usize,
+    /// The non-zero pattern this was derived from (see `pattern`); all
+    /// ones for [`Structure::dense`].
+    cols: [u64; N],
+}
+
+impl<const N: usize> Default for StructuredLu<N> {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 impl<const N: usize> Structure<N> {
@@ -46,6 +55,7 @@ impl<const N: usize> Structure<N> {
             block_end,
             n_blocks: usize::from(N > 0),
             n_core: N,
+            cols: [u64::MAX; N],
         }
     }
 
@@ -54,14 +64,33 @@ impl<const N: usize> Structure<N> {
         if N > 64 {
             return Self::dense();
         }
-        // Bit i of cols[j]: J[i][j] != 0.
+        Self::from_pattern(&Self::pattern(jac))
+    }
+
+    /// [`Structure::detect`] for `jac`, reusing `self` when `jac` has the
+    /// same non-zeros as the Jacobian `self` was detected from (the usual
+    /// case from one step to the next: comparing the pattern is much
+    /// cheaper than deriving the blocks).
+    pub fn redetect(&mut self, jac: &SMatrix<f64, N, N>) {
+        if N > 64 {
+            return;
+        }
+        let cols = Self::pattern(jac);
+        if cols != self.cols {
+            *self = Self::from_pattern(&cols);
+        }
+    }
+
+    /// Bit i of entry j: J[i][j] != 0.
+    #[inline]
+    fn pattern(jac: &SMatrix<f64, N, N>) -> [u64; N] {
         let mut cols = [0u64; N];
         for (j, c) in cols.iter_mut().enumerate() {
             for (i, &v) in jac.column(j).iter().enumerate() {
                 *c |= u64::from(v != 0.0) << i;
             }
         }
-        Self::from_pattern(&cols)
+        cols
     }
 
     /// The structure from the column bit masks of the non-zeros of J.
@@ -91,6 +120,7 @@ impl<const N: usize> Structure<N> {
             block_end: [0; N],
             n_blocks: 0,
             n_core: 0,
+            cols: *cols,
         };
         let all = if N == 64 { u64::MAX } else { (1u64 << N) - 1 };
         let mut left = all & !quad;
@@ -158,10 +188,29 @@ impl<const N: usize> StructuredLu<N> {
     /// Factorises d I − `jac` with `structure` (which must be that of `jac`
     /// or coarser); None if W is singular.
     pub fn factor(jac: &SMatrix<f64, N, N>, d: f64, structure: &Structure<N>) -> Option<Self> {
+        let mut lu = Self::new();
+        lu.refactor(jac, d, structure).then_some(lu)
+    }
+
+    /// Storage for [`StructuredLu::refactor`] (not a factorisation yet).
+    pub fn new() -> Self {
+        Self {
+            structure: Structure::dense(),
+            inv_d: 0.0,
+            lu: [[0.0; N]; N],
+            piv: [0; N],
+            inv_diag: [0.0; N],
+            quad_rows: [[0.0; N]; N],
+        }
+    }
+
+    /// [`StructuredLu::factor`] into `self`, whose storage is reused (the
+    /// factors are a few kB: building them in place saves copying them
+    /// around once per step). False if W is singular; `self` is then no
+    /// valid factorisation.
+    pub fn refactor(&mut self, jac: &SMatrix<f64, N, N>, d: f64, structure: &Structure<N>) -> bool {
         let s = structure;
-        let mut lu = [[0.0; N]; N];
-        let mut piv = [0; N];
-        let mut inv_diag = [0.0; N];
+        let lu = &mut self.lu;
         let mut start = 0;
         for b in 0..s.n_blocks {
             let end = s.block_end[b];
@@ -184,17 +233,17 @@ impl<const N: usize> StructuredLu<N> {
                         p = r;
                     }
                 }
-                piv[k] = p;
+                self.piv[k] = p;
                 // Exact zero only: a NaN pivot goes on, and the non-finite
                 // step is reported as such by the driver.
                 if best == 0.0 {
-                    return None;
+                    return false;
                 }
                 if p != k {
                     lu.swap(p, k);
                 }
                 let inv = 1.0 / lu[k][k];
-                inv_diag[k] = inv;
+                self.inv_diag[k] = inv;
                 let (top, bottom) = lu.split_at_mut(k + 1);
                 let pivot_row = &top[k];
                 for row in bottom.iter_mut().take(end - k - 1) {
@@ -209,21 +258,15 @@ impl<const N: usize> StructuredLu<N> {
             }
             start = end;
         }
-        let mut quad_rows = [[0.0; N]; N];
         for q in s.n_core..N {
             let gi = s.order[q];
             for k in 0..s.n_core {
-                quad_rows[q - s.n_core][k] = jac[(gi, s.order[k])];
+                self.quad_rows[q - s.n_core][k] = jac[(gi, s.order[k])];
             }
         }
-        Some(Self {
-            structure: *s,
-            inv_d: 1.0 / d,
-            lu,
-            piv,
-            inv_diag,
-            quad_rows,
-        })
+        self.structure = *s;
+        self.inv_d = 1.0 / d;
+        true
     }
 
     /// Solves W u = r in place.

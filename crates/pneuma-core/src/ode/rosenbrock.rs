@@ -68,8 +68,7 @@ where
     rosenbrock_step_structured(tab, system, t, y, f0, jac, &structure, ft, h)
 }
 
-/// [`rosenbrock_step`] with the Jacobian's [`Structure`] already known
-/// (the driver detects it once per Jacobian, not once per trial step).
+/// [`rosenbrock_step`] with the Jacobian's [`Structure`] already known.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub(crate) fn rosenbrock_step_structured<const N: usize, const S: usize, Sys: OdeSystem<N>>(
@@ -83,11 +82,48 @@ pub(crate) fn rosenbrock_step_structured<const N: usize, const S: usize, Sys: Od
     ft: &SVector<f64, N>,
     h: f64,
 ) -> Option<RosenbrockStep<N>> {
-    // W = I/(γh) − J, factorised once for all stages (on the stack).
-    let lu = StructuredLu::factor(jac, 1.0 / (tab.gamma * h), structure)?;
+    let mut u = [SVector::<f64, N>::zeros(); S];
+    let mut lu = StructuredLu::new();
+    let (y1, err, rhs_evals) = trial_step(
+        tab, system, t, y, f0, jac, structure, ft, h, &mut lu, &mut u,
+    )?;
+    Some(RosenbrockStep {
+        y1,
+        err,
+        dense: dense_output(tab, t, h, y, &y1, &u),
+        rhs_evals,
+    })
+}
+
+/// The stages of one step into `u` (`lu` is work space), and (y1, error estimate, rhs
+/// evaluations). The driver keeps `u` and forms the interpolant with
+/// [`dense_output`] for accepted steps only.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn trial_step<const N: usize, const S: usize, Sys: OdeSystem<N>>(
+    tab: &RosenbrockTableau<S>,
+    system: &Sys,
+    t: f64,
+    y: &SVector<f64, N>,
+    f0: &SVector<f64, N>,
+    jac: &SMatrix<f64, N, N>,
+    structure: &Structure<N>,
+    ft: &SVector<f64, N>,
+    h: f64,
+    lu: &mut StructuredLu<N>,
+    u: &mut [SVector<f64, N>; S],
+) -> Option<(SVector<f64, N>, SVector<f64, N>, usize)> {
+    // W = I/(γh) − J, factorised once for all stages (into `lu`).
+    if !lu.refactor(jac, 1.0 / (tab.gamma * h), structure) {
+        return None;
+    }
     let inv_h = 1.0 / h;
     let has_ft = ft.iter().any(|&v| v != 0.0);
-    let mut u = [SVector::<f64, N>::zeros(); S];
+    // Stiffly accurate methods (Rodas4) evaluate the last stage at the
+    // embedded solution and y1 = that + u_S: the sum of the m_i u_i is
+    // already known then.
+    let stiffly_accurate = tab.m[S - 1] == 1.0 && (0..S - 1).all(|j| tab.m[j] == tab.a[S - 1][j]);
+    let mut y_last = *y;
     let mut rhs_evals = 0;
     for i in 0..S {
         let mut rhs = if i == 0 {
@@ -101,7 +137,9 @@ pub(crate) fn rosenbrock_step_structured<const N: usize, const S: usize, Sys: Od
                 }
             }
             rhs_evals += 1;
-            system.rhs(t + tab.nodes[i] * h, &yi)
+            let r = system.rhs(t + tab.nodes[i] * h, &yi);
+            y_last = yi;
+            r
         };
         for (j, uj) in u.iter().enumerate().take(i) {
             let c = tab.c[i][j];
@@ -115,17 +153,39 @@ pub(crate) fn rosenbrock_step_structured<const N: usize, const S: usize, Sys: Od
         lu.solve_mut(&mut rhs);
         u[i] = rhs;
     }
-    let mut y1 = *y;
-    let mut err = SVector::<f64, N>::zeros();
-    let mut q2 = SVector::<f64, N>::zeros();
-    let mut q3 = SVector::<f64, N>::zeros();
-    for (i, ui) in u.iter().enumerate() {
-        if tab.m[i] != 0.0 {
-            y1.axpy(tab.m[i], ui, 1.0);
+    let y1 = if stiffly_accurate && S > 1 {
+        y_last + u[S - 1]
+    } else {
+        let mut y1 = *y;
+        for (i, ui) in u.iter().enumerate() {
+            if tab.m[i] != 0.0 {
+                y1.axpy(tab.m[i], ui, 1.0);
+            }
         }
+        y1
+    };
+    let mut err = SVector::<f64, N>::zeros();
+    for (i, ui) in u.iter().enumerate() {
         if tab.e[i] != 0.0 {
             err.axpy(tab.e[i], ui, 1.0);
         }
+    }
+    Some((y1, err, rhs_evals))
+}
+
+/// The interpolant of a step of size `h` from (t, y) to y1 with stages `u`.
+#[inline]
+pub(crate) fn dense_output<const N: usize, const S: usize>(
+    tab: &RosenbrockTableau<S>,
+    t: f64,
+    h: f64,
+    y: &SVector<f64, N>,
+    y1: &SVector<f64, N>,
+    u: &[SVector<f64, N>; S],
+) -> DenseStep<N> {
+    let mut q2 = SVector::<f64, N>::zeros();
+    let mut q3 = SVector::<f64, N>::zeros();
+    for (i, ui) in u.iter().enumerate() {
         if tab.dense[0][i] != 0.0 {
             q2.axpy(tab.dense[0][i], ui, 1.0);
         }
@@ -140,10 +200,5 @@ pub(crate) fn rosenbrock_step_structured<const N: usize, const S: usize, Sys: Od
     coeffs[1] = y1 - y + q2;
     coeffs[2] = q3 - q2;
     coeffs[3] = -q3;
-    Some(RosenbrockStep {
-        y1,
-        err,
-        dense: DenseStep::new(t, t + h, coeffs, y1),
-        rhs_evals,
-    })
+    DenseStep::new(t, t + h, coeffs, *y1)
 }

@@ -9,10 +9,10 @@ use super::control::{error_norm, initial_step, StepController};
 use super::dense::DenseStep;
 use super::dopri5::dopri5_step;
 use super::error::SolverError;
-use super::linear::Structure;
+use super::linear::{Structure, StructuredLu};
 use super::options::{Method, SolverOptions, Stats};
 use super::problem::OdeSystem;
-use super::rosenbrock::rosenbrock_step_structured;
+use super::rosenbrock::{dense_output, trial_step};
 use super::tableau::RODAS4;
 
 /// Which kind of failure made the last reduction of h.
@@ -23,6 +23,9 @@ enum Failure {
     OutOfDomain,
     Singular,
 }
+
+/// Number of stages of Rodas4.
+const RODAS4_STAGES: usize = 6;
 
 /// Maximum consecutive singular iteration matrices before giving up.
 const MAX_SINGULAR: usize = 5;
@@ -45,6 +48,9 @@ pub struct Solver<'a, const N: usize, S: OdeSystem<N>> {
     ft: SVector<f64, N>,
     /// Block structure of `jac` (valid with it).
     structure: Structure<N>,
+    /// Stages and factorised iteration matrix of the last Rodas4 trial step.
+    stages: [SVector<f64, N>; RODAS4_STAGES],
+    lu: StructuredLu<N>,
     jac_valid: bool,
     /// Step size to try next.
     h: f64,
@@ -117,6 +123,8 @@ where
             jac: SMatrix::zeros(),
             ft: SVector::zeros(),
             structure: Structure::dense(),
+            stages: [SVector::zeros(); RODAS4_STAGES],
+            lu: StructuredLu::new(),
             jac_valid: false,
             h: h.min(options.h_max),
             controller: method.controller(),
@@ -170,7 +178,7 @@ where
     /// Stores ∂f/∂y at (t, y) with its structure, and ∂f/∂t.
     fn set_jacobian(&mut self, jac: SMatrix<f64, N, N>) {
         self.jac = jac;
-        self.structure = Structure::detect(&self.jac);
+        self.structure.redetect(&self.jac);
         self.ft = self.system.time_derivative(self.t, &self.y);
         self.stats.jacobian_evals += 1;
         self.jac_valid = true;
@@ -230,11 +238,12 @@ where
             if !(h > 10.0 * f64::EPSILON * self.t.abs() && h > 1e-300) {
                 return Err(self.error(failure, h));
             }
+            // The interpolant: Dopri5's now, Rodas4's (None) once accepted.
             let (y1, err, dense, f1) = match self.method {
                 Method::Dopri5 => {
                     let s = dopri5_step(self.system, self.t, &self.y, &self.f, h);
                     self.stats.rhs_evals += s.rhs_evals;
-                    (s.y1, s.err, s.dense, Some(s.f1))
+                    (s.y1, s.err, Some(s.dense), Some(s.f1))
                 }
                 Method::Rodas4 => {
                     if !self.jac_valid {
@@ -242,7 +251,7 @@ where
                         self.set_jacobian(jac);
                     }
                     self.stats.lu_decompositions += 1;
-                    match rosenbrock_step_structured(
+                    match trial_step(
                         &RODAS4,
                         self.system,
                         self.t,
@@ -252,10 +261,12 @@ where
                         &self.structure,
                         &self.ft,
                         h,
+                        &mut self.lu,
+                        &mut self.stages,
                     ) {
-                        Some(s) => {
-                            self.stats.rhs_evals += s.rhs_evals;
-                            (s.y1, s.err, s.dense, None)
+                        Some((y1, err, rhs_evals)) => {
+                            self.stats.rhs_evals += rhs_evals;
+                            (y1, err, None, None)
                         }
                         None => {
                             singular += 1;
@@ -291,6 +302,9 @@ where
                 self.stats.steps += 1;
                 self.h = self.controller.accept(h, e);
                 let t1 = if last { self.t_end } else { self.t + h };
+                let dense = dense.unwrap_or_else(|| {
+                    dense_output(&RODAS4, self.t, h, &self.y, &y1, &self.stages)
+                });
                 self.last = if last { dense.with_end_time(t1) } else { dense };
                 self.t = t1;
                 self.y = y1;
