@@ -38,7 +38,7 @@ fn studies() -> [(&'static str, Study); 2] {
         .collect::<Vec<_>>()
         .join("\n");
     let full = Study::from_toml(&full, dir).expect("full-factorial study");
-    assert_eq!(full.runs.len(), 81);
+    assert_eq!(full.run_count(), 81);
     [("l9", l9), ("full81", full)]
 }
 
@@ -47,7 +47,7 @@ fn sweeps(c: &mut Criterion) {
     g.sample_size(10);
     g.measurement_time(Duration::from_secs(5));
     for (name, study) in studies() {
-        let todo: Vec<_> = study.runs.iter().collect();
+        let todo = 1..study.run_count() + 1;
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -57,11 +57,16 @@ fn sweeps(c: &mut Criterion) {
                 b.iter(|| {
                     pool.install(|| {
                         let mut n = 0;
-                        run_ordered(&study, &todo, |rec| -> Result<(), ()> {
-                            black_box(rec);
-                            n += 1;
-                            Ok(())
-                        })
+                        run_ordered(
+                            &study,
+                            todo.clone(),
+                            |r| study.run_spec(r),
+                            |rec| -> Result<(), ()> {
+                                black_box(rec);
+                                n += 1;
+                                Ok(())
+                            },
+                        )
                         .unwrap();
                         assert_eq!(n, todo.len());
                     })

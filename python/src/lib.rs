@@ -11,6 +11,7 @@ use pneuma_core::{simulate_sampled, Params, Run, SimulationError};
 use pneuma_doe::analysis::SnType;
 use pneuma_doe::chunks;
 use pneuma_doe::design::orthogonal;
+use pneuma_doe::outcome::Outcomes;
 use pneuma_doe::runner::RunRecord;
 use pneuma_doe::store;
 use pneuma_doe::study::Study as CoreStudy;

@@ -86,13 +86,13 @@ impl Study {
     /// Number of inner runs.
     #[getter]
     pub(crate) fn n_runs(&self) -> usize {
-        self.inner.runs.len()
+        self.inner.run_count()
     }
 
     /// 1-based run numbers.
     #[getter]
     pub(crate) fn run_numbers(&self) -> Vec<usize> {
-        self.inner.runs.iter().map(|r| r.run).collect()
+        (1..=self.inner.run_count()).collect()
     }
 
     #[getter]
@@ -139,7 +139,7 @@ impl Study {
         format!(
             "Study(name={:?}, runs={}, noise_conditions={})",
             self.inner.name(),
-            self.inner.runs.len(),
+            self.inner.run_count(),
             self.inner.noise_conditions.len()
         )
     }

@@ -52,14 +52,11 @@ impl PySweepResult {
 pub(crate) fn sweep_output(
     py: Python<'_>,
     study: &CoreStudy,
+    records: &[RunRecord],
     result: &SweepResult,
 ) -> PyResult<PySweepResult> {
     let header = store::header(study);
-    let rows: Vec<Vec<String>> = result
-        .records
-        .iter()
-        .flat_map(|r| store::rows(study, r))
-        .collect();
+    let rows: Vec<Vec<String>> = records.iter().flat_map(|r| store::rows(study, r)).collect();
     let runs = PyDict::new(py);
     for (j, name) in header.iter().enumerate() {
         if TEXT_COLUMNS.contains(&name.as_str()) {
@@ -114,11 +111,12 @@ pub(crate) fn sweep(
 ) -> PyResult<PySweepResult> {
     let s = study.inner.clone();
     let full = check_full || s.file.study.check_full;
-    let result = in_pool(py, threads, || {
+    let (records, result) = in_pool(py, threads, || {
         let records = chunks::run_all(&s);
-        Ok(finish(&s, records, 0, full)?)
+        let outcomes = Outcomes::from_records(&s, &records);
+        Ok((records, finish(&s, outcomes, 0, full)?))
     })?;
-    sweep_output(py, &s, &result)
+    sweep_output(py, &s, &records, &result)
 }
 
 /// Runs the given 1-based runs of a study (one chunk of a distributed
@@ -152,10 +150,11 @@ pub(crate) fn finish_rows(
 ) -> PyResult<PySweepResult> {
     let s = study.inner.clone();
     let full = check_full || s.file.study.check_full;
-    let result = in_pool(py, threads, || {
+    let (records, result) = in_pool(py, threads, || {
         let records = chunks::records_from_rows(&s, &rows)?;
         let records = chunks::complete_in_order(&s, records)?;
-        Ok(finish(&s, records, 0, full)?)
+        let outcomes = Outcomes::from_records(&s, &records);
+        Ok((records, finish(&s, outcomes, 0, full)?))
     })?;
-    sweep_output(py, &s, &result)
+    sweep_output(py, &s, &records, &result)
 }

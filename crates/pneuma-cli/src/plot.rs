@@ -131,8 +131,8 @@ pub fn main_effects(path: &Path, result: &pneuma_doe::sweep::SweepResult) -> any
 /// condition).
 pub fn responses(path: &Path, study: &pneuma_doe::study::Study) -> anyhow::Result<()> {
     let mut curves = Vec::new();
-    for spec in study.runs.iter().take(50) {
-        let Ok(p) = study.params(spec, 0) else {
+    for spec in study.run_specs().take(50) {
+        let Ok(p) = study.params(&spec, 0) else {
             continue;
         };
         let dt = p.simulation.t_end / 500.0;

@@ -4,10 +4,10 @@
 use crate::cli::Failure;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
-use pneuma_doe::report::report;
+use pneuma_doe::report::write_report;
 use pneuma_doe::study::Study;
 use pneuma_doe::sweep::{sweep, write_analysis, SweepOptions};
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -47,7 +47,7 @@ pub fn run(args: SweepArgs) -> Result<(), Failure> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(study.name()));
     let bar = std::io::stderr().is_terminal().then(|| {
-        let b = ProgressBar::new(study.runs.len() as u64);
+        let b = ProgressBar::new(study.run_count() as u64);
         b.set_style(
             ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed_precise} (eta {eta})")
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -68,8 +68,13 @@ pub fn run(args: SweepArgs) -> Result<(), Failure> {
         b.finish_and_clear();
     }
     write_analysis(&out_dir.join("analysis.json"), &result)?;
-    let text = report(&study, &result);
-    std::fs::write(out_dir.join("report.md"), &text).context("writing report.md")?;
+    // Streamed: a large grid's per-run tables are never one string.
+    let report_path = out_dir.join("report.md");
+    let mut file =
+        std::io::BufWriter::new(std::fs::File::create(&report_path).context("writing report.md")?);
+    write_report(&mut file, &study, &result)
+        .and_then(|()| file.flush())
+        .context("writing report.md")?;
     if !args.no_plots {
         crate::plot::main_effects(&out_dir.join("main_effects.svg"), &result)
             .context("writing main_effects.svg")?;
@@ -77,7 +82,10 @@ pub fn run(args: SweepArgs) -> Result<(), Failure> {
             .context("writing responses.svg")?;
     }
     if !args.quiet {
-        println!("{text}");
+        let mut stdout = std::io::stdout().lock();
+        write_report(&mut stdout, &study, &result)
+            .and_then(|()| writeln!(stdout))
+            .context("printing the report")?;
     }
     eprintln!(
         "{} runs ({} resumed) -> {}",

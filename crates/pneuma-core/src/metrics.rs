@@ -1,9 +1,16 @@
 //! Step-response metrics of one run (MODEL.md section 9, reading R8),
 //! computed on the integrator's dense output, never only at step points.
+//!
+//! A [`MetricsTracker`] takes the accepted steps one at a time, as the
+//! integrator produces them: the extremes (reach, overshoot, peak
+//! pressures) are tracked on the fly, and only the position components of
+//! each step are kept (120 bytes instead of the whole state's 504), for the
+//! quantities that need the final value first (settling and rise times).
 
 use crate::model::idx;
 use crate::ode::DenseStep;
 use crate::params::BandCentre;
+use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
 /// Sub-intervals per step scanned for band crossings and extrema. The
@@ -60,12 +67,6 @@ pub struct Metrics {
     pub air_kg_b: f64,
 }
 
-/// Total position x = x_a + x_b of a step at time t.
-#[inline]
-fn position<const N: usize>(s: &DenseStep<N>, t: f64) -> f64 {
-    s.eval_component(idx::X_A, t) + s.eval_component(idx::X_B, t)
-}
-
 /// A scalar signal of the state: the sum of some components (x = x_a + x_b,
 /// or one component).
 #[derive(Clone, Copy)]
@@ -100,6 +101,12 @@ impl Signal<'_> {
 
 const X: Signal<'static> = Signal(&[idx::X_A, idx::X_B]);
 
+/// The kept position components of a step: x_a, x_b in that order.
+type PositionStep = DenseStep<2>;
+
+/// x = x_a + x_b on a [`PositionStep`].
+const X_KEPT: Signal<'static> = Signal(&[0, 1]);
+
 /// Sample k of 0..=SAMPLES_PER_STEP in one step, both ends exact.
 #[inline]
 fn sample_time<const N: usize>(s: &DenseStep<N>, k: usize) -> f64 {
@@ -131,15 +138,16 @@ fn bisect(g: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
 }
 
 /// Earliest t with x(t) crossing `level` (moving from `y0` towards it).
-fn first_crossing<const N: usize>(steps: &[DenseStep<N>], level: f64, dir: f64) -> Option<f64> {
+fn first_crossing(steps: &[PositionStep], level: f64, dir: f64) -> Option<f64> {
+    let x = X_KEPT;
     for s in steps {
-        if dir * (X.start(s) - level) >= 0.0 {
+        if dir * (x.start(s) - level) >= 0.0 {
             return Some(s.t0());
         }
-        if dir * (X.end(s) - level) < 0.0 && !X.may_turn(s) {
+        if dir * (x.end(s) - level) < 0.0 && !x.may_turn(s) {
             continue; // monotone and short of the level throughout
         }
-        let g = |t: f64| dir * (position(s, t) - level);
+        let g = |t: f64| dir * (x.at(s, t) - level);
         let mut prev = s.t0();
         for k in 1..=SAMPLES_PER_STEP {
             let t = sample_time(s, k);
@@ -154,17 +162,18 @@ fn first_crossing<const N: usize>(steps: &[DenseStep<N>], level: f64, dir: f64) 
 
 /// Last time at which |x - centre| leaves the band; the start if it never
 /// does.
-fn last_band_exit<const N: usize>(steps: &[DenseStep<N>], centre: f64, band: f64) -> f64 {
+fn last_band_exit(steps: &[PositionStep], centre: f64, band: f64) -> f64 {
+    let x = X_KEPT;
     for s in steps.iter().rev() {
-        if (X.end(s) - centre).abs() - band > 0.0 {
+        if (x.end(s) - centre).abs() - band > 0.0 {
             return s.t1();
         }
         // Inside at the end: it can have been outside earlier in this step
         // only if it starts outside or turns inside the step.
-        if (X.start(s) - centre).abs() - band <= 0.0 && !X.may_turn(s) {
+        if (x.start(s) - centre).abs() - band <= 0.0 && !x.may_turn(s) {
             continue;
         }
-        let outside = |t: f64| (position(s, t) - centre).abs() - band;
+        let outside = |t: f64| (x.at(s, t) - centre).abs() - band;
         for k in (0..SAMPLES_PER_STEP).rev() {
             let t = sample_time(s, k);
             if outside(t) > 0.0 {
@@ -175,50 +184,208 @@ fn last_band_exit<const N: usize>(steps: &[DenseStep<N>], centre: f64, band: f64
     steps.first().map_or(0.0, |s| s.t0())
 }
 
-/// Smallest and largest value of a signal over the run: step ends, a scan
-/// of the steps where it may turn, and golden-section refinement of the
-/// best interior sample.
-fn run_range<const N: usize>(steps: &[DenseStep<N>], sig: Signal) -> (f64, f64) {
-    // (value, step index, time, interior?) of the extremes found so far.
-    let mut lo = (f64::INFINITY, 0usize, 0.0f64, false);
-    let mut hi = (f64::NEG_INFINITY, 0usize, 0.0f64, false);
-    let mut see = |v: f64, i: usize, t: f64, inner: bool| {
-        if v < lo.0 {
-            lo = (v, i, t, inner);
+/// An extreme of a signal found so far: its value, and the step and time
+/// of an interior sample (to be refined at the end), if it is one.
+#[derive(Clone, Copy)]
+struct Extreme<const N: usize> {
+    value: f64,
+    interior: Option<(DenseStep<N>, f64)>,
+}
+
+/// Smallest and largest value of a signal over the run, tracked step by
+/// step: step ends, a scan of the steps where it may turn, and, at the end,
+/// golden-section refinement of the best interior sample.
+#[derive(Clone, Copy)]
+struct RangeTracker<const N: usize> {
+    sig: Signal<'static>,
+    lo: Extreme<N>,
+    hi: Extreme<N>,
+}
+
+impl<const N: usize> RangeTracker<N> {
+    fn new(sig: Signal<'static>) -> Self {
+        RangeTracker {
+            sig,
+            lo: Extreme {
+                value: f64::INFINITY,
+                interior: None,
+            },
+            hi: Extreme {
+                value: f64::NEG_INFINITY,
+                interior: None,
+            },
         }
-        if v > hi.0 {
-            hi = (v, i, t, inner);
-        }
-    };
-    for (i, s) in steps.iter().enumerate() {
-        see(sig.start(s), i, s.t0(), false);
-        see(sig.end(s), i, s.t1(), false);
+    }
+
+    fn observe(&mut self, s: &DenseStep<N>) {
+        let sig = self.sig;
+        // The new extremes of this step: value and interior sample time.
+        let (mut lo, mut hi) = (None::<(f64, Option<f64>)>, None::<(f64, Option<f64>)>);
+        let (mut lo_v, mut hi_v) = (self.lo.value, self.hi.value);
+        let mut see = |v: f64, t: Option<f64>| {
+            if v < lo_v {
+                lo_v = v;
+                lo = Some((v, t));
+            }
+            if v > hi_v {
+                hi_v = v;
+                hi = Some((v, t));
+            }
+        };
+        see(sig.start(s), None);
+        see(sig.end(s), None);
         if sig.may_turn(s) {
             for k in 1..SAMPLES_PER_STEP {
                 let t = sample_time(s, k);
-                see(sig.at(s, t), i, t, true);
+                see(sig.at(s, t), Some(t));
+            }
+        }
+        for (found, best) in [(lo, &mut self.lo), (hi, &mut self.hi)] {
+            if let Some((value, t)) = found {
+                *best = Extreme {
+                    value,
+                    interior: t.map(|t| (*s, t)),
+                };
             }
         }
     }
-    let refine = |(v, i, t, inner): (f64, usize, f64, bool), sign: f64| -> f64 {
-        let Some(s) = steps.get(i).filter(|_| inner) else {
-            return v;
-        };
-        let dt = s.h() / SAMPLES_PER_STEP as f64;
-        let f = |t: f64| sign * sig.at(s, t);
-        let (mut a, mut b) = ((t - dt).max(s.t0()), (t + dt).min(s.t1()));
-        let phi = 0.5 * (5f64.sqrt() - 1.0);
-        for _ in 0..60 {
-            let (c, d) = (b - phi * (b - a), a + phi * (b - a));
-            if f(c) > f(d) {
-                b = d;
-            } else {
-                a = c;
+
+    /// (smallest, largest) over every step seen.
+    fn range(&self) -> (f64, f64) {
+        let sig = self.sig;
+        let refine = |e: &Extreme<N>, sign: f64| -> f64 {
+            let Some((s, t)) = &e.interior else {
+                return e.value;
+            };
+            let dt = s.h() / SAMPLES_PER_STEP as f64;
+            let f = |t: f64| sign * sig.at(s, t);
+            let (mut a, mut b) = ((t - dt).max(s.t0()), (t + dt).min(s.t1()));
+            let phi = 0.5 * (5f64.sqrt() - 1.0);
+            for _ in 0..60 {
+                let (c, d) = (b - phi * (b - a), a + phi * (b - a));
+                if f(c) > f(d) {
+                    b = d;
+                } else {
+                    a = c;
+                }
             }
+            sign * (sign * e.value).max(f(0.5 * (a + b)))
+        };
+        (refine(&self.lo, -1.0), refine(&self.hi, 1.0))
+    }
+}
+
+/// Signals whose ranges the metrics need: x, x_a, x_b, then the pressures.
+const TRACKED: [Signal<'static>; 7] = [
+    X,
+    Signal(&[idx::X_A]),
+    Signal(&[idx::X_B]),
+    Signal(&[idx::P_A1]),
+    Signal(&[idx::P_A2]),
+    Signal(&[idx::P_B1]),
+    Signal(&[idx::P_B2]),
+];
+
+/// Computes the metrics of a run from its accepted steps, given one at a
+/// time in order.
+pub struct MetricsTracker<const N: usize> {
+    ranges: [RangeTracker<N>; 7],
+    positions: Vec<PositionStep>,
+    y_start: Option<SVector<f64, N>>,
+    y_end: SVector<f64, N>,
+}
+
+impl<const N: usize> Default for MetricsTracker<N> {
+    fn default() -> Self {
+        MetricsTracker {
+            ranges: TRACKED.map(RangeTracker::new),
+            positions: Vec::new(),
+            y_start: None,
+            y_end: SVector::zeros(),
         }
-        sign * (sign * v).max(f(0.5 * (a + b)))
-    };
-    (refine(lo, -1.0), refine(hi, 1.0))
+    }
+}
+
+impl<const N: usize> MetricsTracker<N> {
+    /// Takes the next accepted step.
+    pub fn observe(&mut self, s: &DenseStep<N>) {
+        self.y_start.get_or_insert(*s.y0());
+        self.y_end = *s.y1();
+        for r in &mut self.ranges {
+            r.observe(s);
+        }
+        self.positions.push(s.project([idx::X_A, idx::X_B]));
+    }
+
+    /// Every metric of the steps seen, which must cover [0, t_end] in
+    /// order; None when there was no step at all.
+    pub fn finish(&self, spec: &MetricSpec) -> Option<Metrics> {
+        let y_start = self.y_start.as_ref()?;
+        let y_end = &self.y_end;
+        let steps = &self.positions;
+        let y0 = y_start[idx::X_A] + y_start[idx::X_B];
+        let y_final = y_end[idx::X_A] + y_end[idx::X_B];
+        let [x, xa, xb, pa1, pa2, pb1, pb2] = self.ranges.map(|r| r.range());
+
+        let reach = |(lo, hi): (f64, f64), start: f64| (hi - start).abs().max((lo - start).abs());
+        let (x_lo, x_hi) = x;
+        let reach_x = reach(x, y0);
+        let moved = reach_x >= 0.1 * (spec.target - y0).abs() && reach_x > 0.0;
+        let moved_a =
+            reach(xa, y_start[idx::X_A]) >= 0.1 * (spec.target_a - y_start[idx::X_A]).abs();
+        let moved_b =
+            reach(xb, y_start[idx::X_B]) >= 0.1 * (spec.target_b - y_start[idx::X_B]).abs();
+
+        let (centre, band) = match spec.band_centre {
+            BandCentre::Final => (y_final, spec.band * (y_final - y0).abs()),
+            BandCentre::Setpoint => (spec.target, spec.band * (spec.target - y0).abs()),
+        };
+        let settling_raw = last_band_exit(steps, centre, band);
+        let settled = moved && settling_raw <= 0.9 * spec.t_end;
+
+        let step = y_final - y0;
+        let dir = if step >= 0.0 { 1.0 } else { -1.0 };
+        let (overshoot_raw, rise_raw) = if step != 0.0 {
+            let peak = if dir > 0.0 {
+                x_hi - y_final
+            } else {
+                y_final - x_lo
+            };
+            let overshoot = (100.0 * peak / step.abs()).max(0.0);
+            let t10 = first_crossing(steps, y0 + 0.1 * step, dir);
+            let t90 = first_crossing(steps, y0 + 0.9 * step, dir);
+            let rise = match (t10, t90) {
+                (Some(a), Some(b)) => Some(b - a),
+                _ => None,
+            };
+            (Some(overshoot), rise)
+        } else {
+            (None, None)
+        };
+
+        Some(Metrics {
+            settling_time: settled.then_some(settling_raw),
+            settling_time_raw: Some(settling_raw),
+            settled,
+            moved,
+            moved_a,
+            moved_b,
+            overshoot_pct: if moved { overshoot_raw } else { None },
+            overshoot_pct_raw: overshoot_raw,
+            rise_time: if moved { rise_raw } else { None },
+            rise_time_raw: rise_raw,
+            steady_state_error: spec.target - y_final,
+            y_final,
+            y_final_a: y_end[idx::X_A],
+            y_final_b: y_end[idx::X_B],
+            peak_p_a1: pa1.1,
+            peak_p_a2: pa2.1,
+            peak_p_b1: pb1.1,
+            peak_p_b2: pb2.1,
+            air_kg_a: y_end[idx::AIR_A],
+            air_kg_b: y_end[idx::AIR_B],
+        })
+    }
 }
 
 /// Computes every metric from the accepted steps of a run.
@@ -226,74 +393,11 @@ fn run_range<const N: usize>(steps: &[DenseStep<N>], sig: Signal) -> (f64, f64) 
 /// `steps` must cover [0, t_end] in order (the integrator's observer
 /// output); None when there is no step at all.
 pub fn compute<const N: usize>(steps: &[DenseStep<N>], spec: &MetricSpec) -> Option<Metrics> {
-    let (first, last) = (steps.first()?, steps.last()?);
-    let y_start = first.y0();
-    let y_end = last.y1();
-    let y0 = y_start[idx::X_A] + y_start[idx::X_B];
-    let y_final = y_end[idx::X_A] + y_end[idx::X_B];
-
-    let reach = |sig: Signal, start: f64| {
-        let (lo, hi) = run_range(steps, sig);
-        (hi - start).abs().max((lo - start).abs())
-    };
-    let (x_lo, x_hi) = run_range(steps, X);
-    let reach_x = (x_hi - y0).abs().max((x_lo - y0).abs());
-    let moved = reach_x >= 0.1 * (spec.target - y0).abs() && reach_x > 0.0;
-    let moved_a = reach(Signal(&[idx::X_A]), y_start[idx::X_A])
-        >= 0.1 * (spec.target_a - y_start[idx::X_A]).abs();
-    let moved_b = reach(Signal(&[idx::X_B]), y_start[idx::X_B])
-        >= 0.1 * (spec.target_b - y_start[idx::X_B]).abs();
-
-    let (centre, band) = match spec.band_centre {
-        BandCentre::Final => (y_final, spec.band * (y_final - y0).abs()),
-        BandCentre::Setpoint => (spec.target, spec.band * (spec.target - y0).abs()),
-    };
-    let settling_raw = last_band_exit(steps, centre, band);
-    let settled = moved && settling_raw <= 0.9 * spec.t_end;
-
-    let step = y_final - y0;
-    let dir = if step >= 0.0 { 1.0 } else { -1.0 };
-    let (overshoot_raw, rise_raw) = if step != 0.0 {
-        let peak = if dir > 0.0 {
-            x_hi - y_final
-        } else {
-            y_final - x_lo
-        };
-        let overshoot = (100.0 * peak / step.abs()).max(0.0);
-        let t10 = first_crossing(steps, y0 + 0.1 * step, dir);
-        let t90 = first_crossing(steps, y0 + 0.9 * step, dir);
-        let rise = match (t10, t90) {
-            (Some(a), Some(b)) => Some(b - a),
-            _ => None,
-        };
-        (Some(overshoot), rise)
-    } else {
-        (None, None)
-    };
-    let peak = |i: usize| run_range(steps, Signal(&[i])).1;
-
-    Some(Metrics {
-        settling_time: settled.then_some(settling_raw),
-        settling_time_raw: Some(settling_raw),
-        settled,
-        moved,
-        moved_a,
-        moved_b,
-        overshoot_pct: if moved { overshoot_raw } else { None },
-        overshoot_pct_raw: overshoot_raw,
-        rise_time: if moved { rise_raw } else { None },
-        rise_time_raw: rise_raw,
-        steady_state_error: spec.target - y_final,
-        y_final,
-        y_final_a: y_end[idx::X_A],
-        y_final_b: y_end[idx::X_B],
-        peak_p_a1: peak(idx::P_A1),
-        peak_p_a2: peak(idx::P_A2),
-        peak_p_b1: peak(idx::P_B1),
-        peak_p_b2: peak(idx::P_B2),
-        air_kg_a: y_end[idx::AIR_A],
-        air_kg_b: y_end[idx::AIR_B],
-    })
+    let mut tracker = MetricsTracker::default();
+    for s in steps {
+        tracker.observe(s);
+    }
+    tracker.finish(spec)
 }
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! One call from parameters to a step response: validate, integrate, measure.
 
 use crate::config::ConfigError;
-use crate::metrics::{self, MetricSpec, Metrics};
+use crate::metrics::{MetricSpec, Metrics, MetricsTracker};
 use crate::model::{self, idx, split_reference, PneumaticModel, N_LAG, N_STATIC};
 use crate::ode::{integrate, DenseStep, SolverError, SolverOptions, Stats};
 use crate::params::Params;
@@ -129,7 +129,9 @@ where
         .with_max_steps(sim.max_steps);
     let started = Instant::now();
     let budget = (sim.max_wall_time > 0.0).then(|| Duration::from_secs_f64(sim.max_wall_time));
-    let mut steps: Vec<DenseStep<N>> = Vec::with_capacity(1024);
+    // Metrics on the fly; whole steps are kept only to sample a trajectory.
+    let mut tracker = MetricsTracker::<N>::default();
+    let mut steps: Vec<DenseStep<N>> = Vec::new();
     let mut out_of_time = None;
     let stats = integrate(
         sim.method,
@@ -139,7 +141,10 @@ where
         sim.t_end,
         &options,
         |s| {
-            steps.push(*s);
+            tracker.observe(s);
+            if dt.is_some() {
+                steps.push(*s);
+            }
             match budget {
                 Some(b) if started.elapsed() > b => {
                     out_of_time = Some(s.t1());
@@ -164,7 +169,7 @@ where
         band_centre: sim.band_centre,
         t_end: sim.t_end,
     };
-    let metrics = metrics::compute(&steps, &spec).ok_or(SolverError::InvalidInput {
+    let metrics = tracker.finish(&spec).ok_or(SolverError::InvalidInput {
         reason: "the integration produced no step".into(),
     })?;
     let trajectory = dt.map(|dt| sample(&system, &steps, dt, sim.t_end));

@@ -8,6 +8,7 @@ use crate::analysis::{
 };
 use crate::design::Design;
 use serde::Serialize;
+use std::borrow::Cow;
 
 /// Everything `analysis.json` and the report say about the statistics.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -49,57 +50,69 @@ pub fn means_goal(sn: SnType) -> Goal {
 
 /// Analyses `responses[i]` (the replicate or noise values of run i; empty
 /// for a run left out) of `design` with factors `names`.
-pub fn analyze<S: AsRef<str>>(
+pub fn analyze<S: AsRef<str>, R: AsRef<[f64]>>(
     design: &Design,
     names: &[S],
-    responses: &[Vec<f64>],
+    responses: impl IntoIterator<Item = R>,
     sn_type: SnType,
 ) -> Result<Analysis, AnalysisError> {
-    let mut rows = Vec::new();
-    let (mut sn, mut means, mut used) = (Vec::new(), Vec::new(), Vec::new());
-    for (i, ys) in responses.iter().enumerate() {
+    let runs = design.n_runs();
+    let (mut sn, mut means, mut used) = (
+        Vec::with_capacity(runs),
+        Vec::with_capacity(runs),
+        Vec::with_capacity(runs),
+    );
+    let mut n = 0;
+    for (i, ys) in responses.into_iter().enumerate() {
+        n += 1;
+        let ys = ys.as_ref();
         if ys.is_empty() {
             continue;
         }
         sn.push(sn_ratio(ys, sn_type)?);
         means.push(mean(ys)?);
         used.push(i + 1);
-        if let Some(r) = design.run(i) {
-            rows.push(r.to_vec());
-        }
     }
-    let sub =
-        Design::from_rows(design.name(), &rows, design.level_counts().to_vec()).map_err(|_| {
-            AnalysisError::Empty {
+    // The design of the runs used: the design itself unless runs were left
+    // out (no copy of a large grid).
+    let sub = if used.len() == design.n_runs() && n == design.n_runs() {
+        Cow::Borrowed(design)
+    } else {
+        let rows: Vec<Vec<usize>> = used.iter().filter_map(|&r| design.run(r - 1)).collect();
+        let d = Design::from_rows(design.name(), &rows, design.level_counts().to_vec()).map_err(
+            |_| AnalysisError::Empty {
                 what: "runs with a response".into(),
-            }
-        })?;
+            },
+        )?;
+        Cow::Owned(d)
+    };
+    let sub: &Design = &sub;
     let factors: Vec<String> = names.iter().map(|n| n.as_ref().to_string()).collect();
-    let rt_sn = response_table(&sub, &factors, &sn, Goal::Maximize)?;
-    let rt_means = response_table(&sub, &factors, &means, means_goal(sn_type))?;
+    let rt_sn = response_table(sub, &factors, &sn, Goal::Maximize)?;
+    let rt_means = response_table(sub, &factors, &means, means_goal(sn_type))?;
     let optimum_levels = rt_sn.optimum_levels();
     let optimum_is_a_run = sub.runs().any(|r| r == optimum_levels.as_slice());
     let mut notes = Vec::new();
     let regression_on_means = keep(
         &mut notes,
         "regression ANOVA on means",
-        regression_anova(&sub, &factors, &means),
+        regression_anova(sub, &factors, &means),
     );
     let regression_on_sn = keep(
         &mut notes,
         "regression ANOVA on S/N",
-        regression_anova(&sub, &factors, &sn),
+        regression_anova(sub, &factors, &sn),
     );
     let pooling = Pooling::SmallestIfNoError(1);
     let categorical_on_means = keep(
         &mut notes,
         "categorical ANOVA on means",
-        categorical_anova(&sub, &factors, &means, &pooling),
+        categorical_anova(sub, &factors, &means, &pooling),
     );
     let categorical_on_sn = keep(
         &mut notes,
         "categorical ANOVA on S/N",
-        categorical_anova(&sub, &factors, &sn, &pooling),
+        categorical_anova(sub, &factors, &sn, &pooling),
     );
     Ok(Analysis {
         sn_type,

@@ -24,25 +24,21 @@ pub enum ChunkError {
 /// the current rayon pool (so `pool.install` chooses the threads) and returns
 /// their records in the order given.
 pub fn run_subset(study: &Study, runs: &[usize]) -> Result<Vec<RunRecord>, ChunkError> {
-    let n = study.runs.len();
-    let specs = runs
-        .iter()
-        .map(|&r| {
-            r.checked_sub(1)
-                .and_then(|i| study.runs.get(i))
-                .ok_or(ChunkError::RunOutOfRange { run: r, runs: n })
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let n = study.run_count();
+    if let Some(&r) = runs.iter().find(|&&r| r == 0 || r > n) {
+        return Err(ChunkError::RunOutOfRange { run: r, runs: n });
+    }
     let columns = metric_columns();
-    Ok(specs
+    Ok(runs
         .par_iter()
-        .map(|spec| run_one(study, spec, &columns))
+        .filter_map(|&r| study.run_spec(r))
+        .map(|spec| run_one(study, &spec, columns))
         .collect())
 }
 
 /// Every run of the study, in run order, in the current rayon pool.
 pub fn run_all(study: &Study) -> Vec<RunRecord> {
-    let all: Vec<usize> = study.runs.iter().map(|r| r.run).collect();
+    let all: Vec<usize> = (1..=study.run_count()).collect();
     run_subset(study, &all).unwrap_or_default()
 }
 
@@ -95,9 +91,9 @@ pub fn complete_in_order(
 ) -> Result<Vec<RunRecord>, ChunkError> {
     records.sort_by_key(|r| r.run);
     records.dedup_by_key(|r| r.run);
-    for (i, spec) in study.runs.iter().enumerate() {
-        if records.get(i).map(|r| r.run) != Some(spec.run) {
-            return Err(ChunkError::MissingRun { run: spec.run });
+    for run in 1..=study.run_count() {
+        if records.get(run - 1).map(|r| r.run) != Some(run) {
+            return Err(ChunkError::MissingRun { run });
         }
     }
     Ok(records)

@@ -10,6 +10,7 @@ pub mod analysis;
 pub mod analyze;
 pub mod chunks;
 pub mod design;
+pub mod outcome;
 pub mod report;
 pub mod responses;
 pub mod runner;

@@ -2,12 +2,32 @@
 //! responses and S/N, Table V response table, Table VI ANOVA), with the
 //! published values beside ours when the study carries them.
 
+use crate::analysis::sn_ratio;
 use crate::analysis::{AnovaRow, CategoricalAnova, RegressionAnova, ResponseTable};
 use crate::analyze::{analyze, Analysis};
-use crate::runner::metric_columns;
 use crate::study::Study;
 use crate::sweep::SweepResult;
 use std::fmt::Write;
+use std::io;
+
+/// Text buffered before it is written out: the per-run tables of a large
+/// grid go to the file in pieces of this size, not as one string.
+const SPILL_BYTES: usize = 1 << 13;
+
+/// Writes `out` to `w` and empties it once it holds `SPILL_BYTES`.
+fn spill(out: &mut String, w: &mut dyn io::Write) -> io::Result<()> {
+    if out.len() >= SPILL_BYTES {
+        w.write_all(out.as_bytes())?;
+        out.clear();
+    }
+    Ok(())
+}
+
+/// S/N of run `i` (0-based) from its kept responses, None without any.
+fn outcome_sn(study: &Study, result: &SweepResult, i: usize) -> Option<f64> {
+    let ys: Vec<f64> = result.outcomes.responses(i).collect();
+    sn_ratio(&ys, study.file.response.sn).ok()
+}
 
 /// A response with 5 significant digits, whatever its unit's scale.
 fn sig(v: Option<f64>) -> String {
@@ -135,24 +155,21 @@ fn categorical_md(out: &mut String, title: &str, cat: &CategoricalAnova) {
 }
 
 /// Explains the differences from a published Table IV (MODEL.md section 10).
-fn differences(out: &mut String, study: &Study, result: &SweepResult) {
-    let cols = metric_columns();
-    let idx = |n: &str| cols.iter().position(|c| c == n);
-    let (Some(ia), Some(ib)) = (idx("moved_a"), idx("moved_b")) else {
-        return;
+fn differences(
+    out: &mut String,
+    w: &mut dyn io::Write,
+    study: &Study,
+    result: &SweepResult,
+) -> io::Result<()> {
+    let outcomes = &result.outcomes;
+    let runs_where = |stuck: &dyn Fn(&crate::outcome::SimOutcome) -> bool| -> Vec<usize> {
+        (0..outcomes.runs())
+            .filter(|&i| outcomes.run(i).iter().any(stuck))
+            .map(|i| i + 1)
+            .collect()
     };
-    let stuck_b: Vec<usize> = result
-        .records
-        .iter()
-        .filter(|r| r.sims.iter().any(|s| s.metrics[ib] == Some(0.0)))
-        .map(|r| r.run)
-        .collect();
-    let stuck_a: Vec<usize> = result
-        .records
-        .iter()
-        .filter(|r| r.sims.iter().any(|s| s.metrics[ia] == Some(0.0)))
-        .map(|r| r.run)
-        .collect();
+    let stuck_b = runs_where(&|s| s.moved_b == Some(false));
+    let stuck_a = runs_where(&|s| s.moved_a == Some(false));
     out.push_str("### Why our Table IV differs from the paper's\n\n");
     out.push_str(
         "The paper's Table IV cannot be reproduced from its Table I as printed (MODEL.md section 10). \
@@ -163,26 +180,28 @@ fraction of a millimetre under the tanh-regularised friction, and the settling t
 the other cylinder alone, which stops where friction holds it, short of or beyond its share of \
 the setpoint. Per run (N):\n\n| Run | A drive | A hold | A moved | B drive | B hold | B moved |\n|---|---|---|---|---|---|---|\n",
     );
-    for rec in &result.records {
-        let Some(spec) = study.runs.get(rec.run - 1) else {
+    for i in 0..outcomes.runs() {
+        let run = i + 1;
+        let Some(spec) = study.run_spec(run) else {
             continue;
         };
-        let Ok(params) = study.params(spec, 0) else {
+        let Ok(params) = study.params(&spec, 0) else {
             continue;
         };
         let [(da, ha), (db, hb)] = pneuma_core::model::static_force_limits(&params);
-        let flag = |i: usize| match rec.sims.first().and_then(|s| s.metrics[i]) {
-            Some(v) if v != 0.0 => "yes",
-            Some(_) => "no",
+        let first = outcomes.run(i).first();
+        let flag = |moved: Option<bool>| match moved {
+            Some(true) => "yes",
+            Some(false) => "no",
             None => "-",
         };
         let _ = writeln!(
             out,
-            "| {} | {da:.1} | {ha:.0} | {} | {db:.1} | {hb:.0} | {} |",
-            rec.run,
-            flag(ia),
-            flag(ib)
+            "| {run} | {da:.1} | {ha:.0} | {} | {db:.1} | {hb:.0} | {} |",
+            flag(first.and_then(|s| s.moved_a)),
+            flag(first.and_then(|s| s.moved_b))
         );
+        spill(out, w)?;
     }
     out.push_str("\nThe engine says so explicitly instead of hiding it:\n\n");
     let list = |v: &[usize]| {
@@ -213,18 +232,21 @@ the setpoint. Per run (N):\n\n| Run | A drive | A hold | A moved | B drive | B h
             crate::study::MissingPolicy::Exclude => "excluded from the analysis",
         },
         "see `treated_runs` in analysis.json",
-        list(
-            &result
-                .treated_runs
-                .iter()
-                .map(|t| t.run)
-                .collect::<Vec<_>>()
-        )
+        list(&result.treated_runs().map(|t| t.run).collect::<Vec<_>>())
     );
+    Ok(())
 }
 
-/// The whole report.
+/// The whole report as a string.
 pub fn report(study: &Study, result: &SweepResult) -> String {
+    let mut bytes = Vec::new();
+    // Writing to a Vec cannot fail.
+    let _ = write_report(&mut bytes, study, result);
+    String::from_utf8_lossy(&bytes).into_owned()
+}
+
+/// Writes the whole report to `w`, a piece at a time.
+pub fn write_report(w: &mut dyn io::Write, study: &Study, result: &SweepResult) -> io::Result<()> {
     let mut out = String::new();
     let f = &study.file;
     let _ = writeln!(out, "# Study `{}`\n", study.name());
@@ -270,43 +292,46 @@ pub fn report(study: &Study, result: &SweepResult) -> String {
     out.push('\n');
     out.push_str(&"|---".repeat(columns.len() + 4 + if reference.is_some() { 2 } else { 0 }));
     out.push_str("|\n");
-    let sn_by_run: std::collections::BTreeMap<usize, f64> = result
+    // The analysis's S/N of each used run (runs_used is ascending).
+    let (used, used_sn) = result
         .analysis
         .as_ref()
-        .map(|a| {
-            a.runs_used
-                .iter()
-                .copied()
-                .zip(a.sn.iter().copied())
-                .collect()
-        })
-        .unwrap_or_default();
-    for (i, rec) in result.records.iter().enumerate() {
-        let spec = &study.runs[rec.run - 1];
-        let _ = write!(out, "| {} |", rec.run);
-        let cells: Vec<String> = if sampled {
-            spec.settings.iter().map(|(_, v)| sig(Some(*v))).collect()
-        } else {
-            spec.levels
-                .iter()
-                .map(|l| l.map_or("-".into(), |l| l.to_string()))
-                .collect()
+        .map_or((&[][..], &[][..]), |a| (&a.runs_used[..], &a.sn[..]));
+    let mut u = 0;
+    for i in 0..result.outcomes.runs() {
+        let run = i + 1;
+        let Some(spec) = study.run_spec(run) else {
+            continue;
         };
-        for c in cells {
-            let _ = write!(out, " {c} |");
+        let _ = write!(out, "| {run} |");
+        if sampled {
+            for (_, v) in &spec.settings {
+                let _ = write!(out, " {} |", sig(Some(*v)));
+            }
+        } else {
+            for l in &spec.levels {
+                let _ = write!(out, " {} |", l.map_or("-".into(), |l| l.to_string()));
+            }
         }
-        let status: Vec<&str> = rec.sims.iter().map(|s| s.status.label()).collect();
+        while u < used.len() && used[u] < run {
+            u += 1;
+        }
+        let sn = if used.get(u) == Some(&run) {
+            used_sn.get(u).copied()
+        } else {
+            outcome_sn(study, result, i)
+        };
+        let status: Vec<&str> = result
+            .outcomes
+            .run(i)
+            .iter()
+            .map(|s| s.status.label())
+            .collect();
         let _ = write!(
             out,
             " {} | {} | {} |",
-            sig(result.run_responses[i]),
-            opt(
-                sn_by_run
-                    .get(&rec.run)
-                    .copied()
-                    .or_else(|| crate::responses::run_sn(study, rec)),
-                5
-            ),
+            sig(result.outcomes.mean(i)),
+            opt(sn, 5),
             status.join(", ")
         );
         if let Some(r) = reference {
@@ -318,31 +343,34 @@ pub fn report(study: &Study, result: &SweepResult) -> String {
             );
         }
         out.push('\n');
+        spill(&mut out, w)?;
     }
     out.push('\n');
     if reference.is_some() {
-        differences(&mut out, study, result);
+        differences(&mut out, w, study, result)?;
     }
     if !result.ties.is_empty() {
-        let _ =
-            writeln!(
+        let _ = write!(
             out,
-            "Ties: runs whose responses differ by less than the solver's accuracy ({:.1e}): {}\n",
-            result.tie_tolerance,
-            result.ties.iter().map(|g| format!("{g:?}")).collect::<Vec<_>>().join(", ")
+            "Ties: runs whose responses differ by less than the solver's accuracy ({:.1e}): ",
+            result.tie_tolerance
         );
+        for (k, g) in result.ties.groups().enumerate() {
+            let sep = if k == 0 { "" } else { ", " };
+            let _ = write!(out, "{sep}{g:?}");
+            spill(&mut out, w)?;
+        }
+        out.push_str("\n\n");
     }
     let Some(a) = &result.analysis else {
         out.push_str("No response table: the design is sampled (lhs), not levelled.\n");
-        let best = result
-            .records
-            .iter()
-            .filter_map(|r| crate::responses::run_sn(study, r).map(|sn| (sn, r.run)))
+        let best = (0..result.outcomes.runs())
+            .filter_map(|i| outcome_sn(study, result, i).map(|sn| (sn, i + 1)))
             .max_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)));
         if let Some((sn, run)) = best {
             let _ = writeln!(out, "\nBest run by S/N: run {run} ({sn:.5} dB).");
         }
-        return out;
+        return w.write_all(out.as_bytes());
     };
     let levels = study
         .design
@@ -409,7 +437,7 @@ pub fn report(study: &Study, result: &SweepResult) -> String {
             .as_ref()
             .and_then(|r| r.regression_on_means.as_ref()),
     );
-    out
+    w.write_all(out.as_bytes())
 }
 
 /// The response tables and ANOVA of an analysis alone (`pneuma analyze`).

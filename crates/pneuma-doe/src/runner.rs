@@ -4,8 +4,8 @@
 
 use crate::study::{RunSpec, Study};
 use pneuma_core::{simulate, Metrics, Run};
-use rayon::prelude::*;
 use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
 
 /// What became of one simulation.
@@ -115,55 +115,87 @@ pub fn run_one(study: &Study, spec: &RunSpec, columns: &[String]) -> RunRecord {
     }
 }
 
-/// Runs `todo` in parallel and calls `sink` with each record in the order
-/// of `todo`, as soon as all earlier ones have been passed on. A sink error
-/// stops the delivery (the error is returned; workers finish their runs).
+/// Runs the 1-based runs `todo` (a range of run numbers) in parallel and
+/// calls `sink` with each record in run order, as soon as all earlier ones have been
+/// passed on. `spec_of` makes a run's settings from its number (the study's
+/// own runs: `|r| study.run_spec(r)`), so no list of settings is held; a
+/// number it does not know gives a failed record. A sink error stops the
+/// sweep: no new run starts, and the error is returned.
 ///
 /// The simulations run on the rayon pool of the calling thread: the global
-/// pool, or the pool of a `ThreadPool::install` around the call. The
-/// calling thread delivers to the sink; when it is itself one of the pool's
-/// workers it also simulates while no record is waiting.
+/// pool, or the pool of a `ThreadPool::install` around the call. Each
+/// worker takes the next run from a shared counter, so runs finish roughly
+/// in order and only about one record per thread waits for an earlier one:
+/// memory does not grow with the number of runs. The calling thread
+/// delivers to the sink; when it is itself one of the pool's workers it
+/// also simulates, between deliveries.
 pub fn run_ordered<E>(
     study: &Study,
-    todo: &[&RunSpec],
+    todo: std::ops::Range<usize>,
+    spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
     mut sink: impl FnMut(RunRecord) -> Result<(), E>,
 ) -> Result<(), E> {
     let columns = metric_columns();
+    let next_job = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    // Takes the next run, if any is left and the sweep goes on.
+    let take = || {
+        if stop.load(Ordering::Relaxed) {
+            return None;
+        }
+        let i = next_job.fetch_add(1, Ordering::Relaxed);
+        let run = todo.start.checked_add(i).filter(|r| todo.contains(r))?;
+        let rec = match spec_of(run) {
+            Some(spec) => run_one(study, &spec, columns),
+            None => unknown_run(study, run),
+        };
+        Some((i, rec))
+    };
+    let take = &take;
+    let caller_works = rayon::current_thread_index().is_some();
+    let helpers = rayon::current_num_threads() - usize::from(caller_works);
     let (tx, rx) = mpsc::channel::<(usize, RunRecord)>();
-    let cols = &columns;
     rayon::in_place_scope(|scope| {
-        scope.spawn(move |_| {
-            todo.par_iter()
-                .enumerate()
-                .for_each_with(tx, |tx, (i, spec)| {
+        for _ in 0..helpers {
+            let tx = tx.clone();
+            scope.spawn(move |_| {
+                while let Some(done) = take() {
                     // The receiver only disappears after a sink error.
-                    let _ = tx.send((i, run_one(study, spec, cols)));
-                });
-        });
+                    if tx.send(done).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
         let mut pending = BTreeMap::new();
         let mut next = 0;
-        loop {
-            let (i, rec) = match rx.try_recv() {
-                Ok(m) => m,
-                Err(mpsc::TryRecvError::Disconnected) => break,
-                Err(mpsc::TryRecvError::Empty) => match rayon::yield_now() {
-                    // A worker of the pool: it just ran a job, or found none.
-                    Some(rayon::Yield::Executed) => continue,
-                    Some(rayon::Yield::Idle) => match rx.recv_timeout(IDLE_POLL) {
-                        Ok(m) => m,
-                        Err(mpsc::RecvTimeoutError::Timeout) => continue,
-                        Err(mpsc::RecvTimeoutError::Disconnected) => break,
-                    },
-                    // Not a worker: just wait.
-                    None => match rx.recv() {
-                        Ok(m) => m,
-                        Err(_) => break,
-                    },
-                },
+        while next < todo.len() {
+            let arrived = match rx.try_recv() {
+                Ok(m) => Some(m),
+                // All helpers are gone: what is left is the caller's.
+                Err(mpsc::TryRecvError::Disconnected) if !caller_works => break,
+                Err(_) if caller_works => take(),
+                Err(_) => rx.recv().ok(),
             };
-            pending.insert(i, rec);
+            match arrived {
+                Some((i, rec)) => {
+                    pending.insert(i, rec);
+                }
+                // Nothing left to take: wait for the helpers' last runs.
+                None if caller_works => match rx.recv() {
+                    Ok((i, rec)) => {
+                        pending.insert(i, rec);
+                    }
+                    Err(_) => break,
+                },
+                None => break,
+            }
             while let Some(rec) = pending.remove(&next) {
-                sink(rec)?;
+                if let Err(e) = sink(rec) {
+                    stop.store(true, Ordering::Relaxed);
+                    return Err(e);
+                }
                 next += 1;
             }
         }
@@ -171,9 +203,22 @@ pub fn run_ordered<E>(
     })
 }
 
-/// How long a pool worker delivering records waits for one before it looks
-/// for simulation work again.
-const IDLE_POLL: std::time::Duration = std::time::Duration::from_micros(200);
+/// The record of a run number that names no run: failed at every condition.
+fn unknown_run(study: &Study, run: usize) -> RunRecord {
+    let columns = metric_columns();
+    RunRecord {
+        run,
+        sims: (1..=study.noise_conditions.len())
+            .map(|c| {
+                let reason = format!(
+                    "run {run} is outside the design (1..={})",
+                    study.run_count()
+                );
+                record(c, Err(reason), columns)
+            })
+            .collect(),
+    }
+}
 
 #[cfg(test)]
 mod tests {
@@ -194,6 +239,93 @@ mod tests {
         let got = metric_values(&unsettled, &columns);
         for (c, g) in columns.iter().zip(&got) {
             assert_eq!(*g, metric_value(&unsettled, c), "{c}");
+        }
+    }
+
+    const STUDY: &str = r#"
+[study]
+name = "tiny"
+design = "full-factorial"
+t_end = 0.05
+[[factor]]
+name = "A"
+parameters = "cylinder_a.stroke"
+levels = [0.1, 0.2, 0.3]
+[[factor]]
+name = "B"
+parameters = "load_mass"
+levels = [1.0, 2.0, 3.0]
+"#;
+
+    fn study() -> Study {
+        Study::from_toml(STUDY, std::path::Path::new(".")).unwrap()
+    }
+
+    #[test]
+    fn delivers_in_run_order_on_any_pool_and_as_caller_or_worker() {
+        let study = study();
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            // Inside the pool (the caller is a worker) and from outside.
+            for inside in [true, false] {
+                let mut seen = Vec::new();
+                let mut sweep = || {
+                    run_ordered(
+                        &study,
+                        2..10,
+                        |r| study.run_spec(r),
+                        |rec| {
+                            seen.push(rec.run);
+                            Ok::<(), ()>(())
+                        },
+                    )
+                };
+                if inside {
+                    pool.install(sweep).unwrap();
+                } else {
+                    sweep().unwrap();
+                }
+                assert_eq!(seen, (2..10).collect::<Vec<_>>(), "{threads} {inside}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_sink_error_stops_the_sweep_and_unknown_runs_fail() {
+        let study = study();
+        let mut seen = 0;
+        let r = run_ordered(
+            &study,
+            1..10,
+            |r| study.run_spec(r),
+            |_| {
+                seen += 1;
+                if seen == 3 {
+                    Err("disk full")
+                } else {
+                    Ok(())
+                }
+            },
+        );
+        assert_eq!((r, seen), (Err("disk full"), 3));
+        let mut recs = Vec::new();
+        run_ordered(
+            &study,
+            9..11,
+            |r| study.run_spec(r),
+            |rec| {
+                recs.push(rec);
+                Ok::<(), ()>(())
+            },
+        )
+        .unwrap();
+        assert_ne!(recs[0].sims[0].status.label(), "failed");
+        match &recs[1].sims[0].status {
+            Status::Failed(why) => assert!(why.contains("outside the design"), "{why}"),
+            other => panic!("run 10 of 9 gave {other:?}"),
         }
     }
 }

@@ -77,7 +77,11 @@ fn num(v: Option<f64>) -> String {
 
 /// The CSV rows of one run (one per noise condition).
 pub fn rows(study: &Study, rec: &RunRecord) -> Vec<Vec<String>> {
-    let spec = &study.runs[rec.run - 1];
+    let spec = study.run_spec(rec.run).unwrap_or(crate::study::RunSpec {
+        run: rec.run,
+        levels: vec![None; study.file.factors.len()],
+        settings: Vec::new(),
+    });
     let sn = run_sn(study, rec);
     rec.sims
         .iter()
@@ -184,7 +188,7 @@ pub fn parse_row<S: AsRef<str>>(study: &Study, cells: &[S]) -> Result<(usize, Si
     let columns = metric_columns();
     let cell = |j: usize| cells[j].as_ref();
     let run: usize = cell(0).parse().map_err(|_| "run is not a number")?;
-    if run == 0 || run > study.runs.len() {
+    if run == 0 || run > study.run_count() {
         return Err("run number outside the design".into());
     }
     let noise = study.noise_conditions.len() > 1;
@@ -228,35 +232,21 @@ pub fn parse_row<S: AsRef<str>>(study: &Study, cells: &[S]) -> Result<(usize, Si
     ))
 }
 
-/// Complete runs found in an existing runs.csv, and the byte length that
-/// holds exactly them (anything after, such as a torn line, is dropped).
-pub struct Existing {
-    pub records: BTreeMap<usize, RunRecord>,
-    pub complete_bytes: u64,
-}
-
-/// Reads back the complete runs of runs.csv.
-pub fn read_existing(path: &Path, study: &Study) -> Result<Existing, StoreError> {
-    let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+/// Reads back the complete runs of runs.csv, handing each record to
+/// `each` in order, and returns the byte length that holds exactly them
+/// (anything after, such as a torn last line, is to be dropped). The runs
+/// must be 1, 2, 3, ... as a sweep writes them. The file is read a line at
+/// a time, so a resume holds no copy of it.
+pub fn read_existing(
+    path: &Path,
+    study: &Study,
+    mut each: impl FnMut(RunRecord),
+) -> Result<u64, StoreError> {
+    use std::io::BufRead;
     let p = path.display().to_string();
+    let mut input = io::BufReader::new(File::open(path).map_err(io_err(path))?);
     let head = header(study);
     let conditions = study.noise_conditions.len();
-    // Only lines ending in a newline are complete.
-    let mut lines = Vec::new();
-    let mut offset = 0u64;
-    for piece in text.split_inclusive('\n') {
-        if !piece.ends_with('\n') {
-            break;
-        }
-        offset += piece.len() as u64;
-        lines.push((piece, offset));
-    }
-    let Some(&(first, header_end)) = lines.first() else {
-        return Ok(Existing {
-            records: BTreeMap::new(),
-            complete_bytes: 0,
-        });
-    };
     let parse = |line: &str| -> Vec<String> {
         let mut r = csv::ReaderBuilder::new()
             .has_headers(false)
@@ -267,14 +257,27 @@ pub fn read_existing(path: &Path, study: &Study) -> Result<Existing, StoreError>
             .map(|rec| rec.iter().map(String::from).collect())
             .unwrap_or_default()
     };
-    if parse(first) != head {
-        return Err(StoreError::HeaderMismatch { path: p });
-    }
-    let mut records = BTreeMap::new();
-    let mut complete_bytes = header_end;
+    let mut line = String::new();
+    let mut offset = 0u64;
+    let mut complete_bytes = 0u64;
     let mut current: Option<RunRecord> = None;
-    for (n, &(line, end)) in lines.iter().enumerate().skip(1) {
-        let cells = parse(line);
+    let mut next_run = 1;
+    for n in 0.. {
+        line.clear();
+        let read = input.read_line(&mut line).map_err(io_err(path))?;
+        // Only lines ending in a newline are complete.
+        if read == 0 || !line.ends_with('\n') {
+            break;
+        }
+        offset += read as u64;
+        let cells = parse(&line);
+        if n == 0 {
+            if cells != head {
+                return Err(StoreError::HeaderMismatch { path: p });
+            }
+            complete_bytes = offset;
+            continue;
+        }
         if cells.len() != head.len() {
             break; // torn or foreign: keep what came before
         }
@@ -291,18 +294,19 @@ pub fn read_existing(path: &Path, study: &Study) -> Result<Existing, StoreError>
         if rec.run != run {
             return Err(bad("rows of a run are not contiguous"));
         }
+        if run != next_run {
+            return Err(bad(&format!("run {run} where run {next_run} was expected")));
+        }
         rec.sims.push(sim);
         if rec.sims.len() == conditions {
             if let Some(done) = current.take() {
-                records.insert(done.run, done);
+                each(done);
             }
-            complete_bytes = end;
+            next_run += 1;
+            complete_bytes = offset;
         }
     }
-    Ok(Existing {
-        records,
-        complete_bytes,
-    })
+    Ok(complete_bytes)
 }
 
 /// Writes the study copy that a later `--resume` compares against.

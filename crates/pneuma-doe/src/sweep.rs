@@ -5,13 +5,15 @@
 use crate::analysis::{sn_ratio, AnalysisError};
 use crate::analyze::{analyze, Analysis};
 use crate::design;
-use crate::responses::{response, run_responses, Treatment};
-use crate::runner::{run_one, run_ordered, RunRecord, Status};
+use crate::outcome::{Outcomes, SimOutcome, StatusKind};
+use crate::responses::run_responses;
+use crate::runner::{run_one, run_ordered, Status};
 use crate::store::{self, RunWriter, StoreError};
-use crate::study::Study;
+use crate::study::{RunSpec, Study};
 use serde::Serialize;
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+pub use crate::outcome::TreatedRun;
 
 /// Why a sweep stopped.
 #[derive(Debug, thiserror::Error)]
@@ -37,16 +39,6 @@ pub struct SweepOptions {
     pub resume: bool,
     /// Run the full grid too (also on when the study says `check_full`).
     pub check_full: bool,
-}
-
-/// A run that entered the analysis without a measured response, or not at all.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct TreatedRun {
-    pub run: usize,
-    pub condition: usize,
-    pub status: String,
-    pub reason: String,
-    pub treatment: Treatment,
 }
 
 /// Taguchi's confirmation run at the predicted optimum.
@@ -80,8 +72,11 @@ pub struct FullCheck {
     pub failed_runs: usize,
 }
 
-/// What a sweep produced (analysis.json holds all of it but the records).
-#[derive(Debug, Clone, Serialize)]
+/// What a sweep produced: analysis.json is its serialisation (runs.csv
+/// holds every metric of every run). The per-run lists of analysis.json,
+/// `treated_runs` and `run_responses`, are made from the outcomes as they
+/// are written, not stored a second time.
+#[derive(Debug, Clone)]
 pub struct SweepResult {
     pub study: String,
     pub design: String,
@@ -89,41 +84,123 @@ pub struct SweepResult {
     pub noise_conditions: usize,
     pub response: Vec<String>,
     pub missing_policy: crate::study::MissingPolicy,
-    pub treated_runs: Vec<TreatedRun>,
-    /// Response of each run (mean over noise conditions), run order; None
-    /// where excluded.
-    pub run_responses: Vec<Option<f64>>,
     pub analysis: Option<Analysis>,
     pub confirmation: Option<Confirmation>,
     pub full_check: Option<FullCheck>,
     /// Runs whose responses differ by less than the solver's accuracy.
-    pub ties: Vec<Vec<usize>>,
+    pub ties: Ties,
     pub tie_tolerance: f64,
-    #[serde(skip)]
-    pub records: Vec<RunRecord>,
-    #[serde(skip)]
+    /// What was kept of each run (responses, statuses, motion flags).
+    pub outcomes: Outcomes,
     pub resumed_runs: usize,
+}
+
+impl SweepResult {
+    /// The simulations that entered the analysis without a measured
+    /// response (censored or excluded), in run order.
+    pub fn treated_runs(&self) -> impl Iterator<Item = TreatedRun<'_>> + '_ {
+        self.outcomes.treated()
+    }
+
+    /// Response of each run (mean over noise conditions), in run order;
+    /// None where excluded.
+    pub fn run_responses(&self) -> impl Iterator<Item = Option<f64>> + '_ {
+        (0..self.outcomes.runs()).map(|i| self.outcomes.mean(i))
+    }
+}
+
+/// Groups of runs (1-based numbers, ascending in each group), stored flat:
+/// a large grid can have thousands of groups.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Ties {
+    runs: Vec<u32>,
+    /// End of each group in `runs`.
+    ends: Vec<usize>,
+}
+
+impl Ties {
+    /// Each group's run numbers.
+    pub fn groups(&self) -> impl Iterator<Item = &[u32]> + '_ {
+        let starts = std::iter::once(0).chain(self.ends.iter().copied());
+        starts.zip(&self.ends).map(|(a, &b)| &self.runs[a..b])
+    }
+
+    /// Number of groups.
+    pub fn len(&self) -> usize {
+        self.ends.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.ends.is_empty()
+    }
+
+    fn push(&mut self, group: impl Iterator<Item = u32>) {
+        let start = self.runs.len();
+        self.runs.extend(group);
+        self.runs[start..].sort_unstable();
+        self.ends.push(self.runs.len());
+    }
+}
+
+impl Serialize for Ties {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(self.groups())
+    }
+}
+
+/// Serialises an iterator as a JSON array without collecting it.
+struct Streamed<F>(F);
+
+impl<F, I> Serialize for Streamed<F>
+where
+    F: Fn() -> I,
+    I: Iterator,
+    I::Item: Serialize,
+{
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq((self.0)())
+    }
+}
+
+impl Serialize for SweepResult {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut t = s.serialize_struct("SweepResult", 13)?;
+        t.serialize_field("study", &self.study)?;
+        t.serialize_field("design", &self.design)?;
+        t.serialize_field("runs", &self.runs)?;
+        t.serialize_field("noise_conditions", &self.noise_conditions)?;
+        t.serialize_field("response", &self.response)?;
+        t.serialize_field("missing_policy", &self.missing_policy)?;
+        t.serialize_field("treated_runs", &Streamed(|| self.treated_runs()))?;
+        t.serialize_field("run_responses", &Streamed(|| self.run_responses()))?;
+        t.serialize_field("analysis", &self.analysis)?;
+        t.serialize_field("confirmation", &self.confirmation)?;
+        t.serialize_field("full_check", &self.full_check)?;
+        t.serialize_field("ties", &self.ties)?;
+        t.serialize_field("tie_tolerance", &self.tie_tolerance)?;
+        t.end()
+    }
 }
 
 /// Responses closer than this are not distinguishable by the solver: a
 /// conservative multiple of the relative tolerance times the response's
 /// scale, which for a time (settling, rise) is the horizon and otherwise
 /// the largest response seen.
-fn tie_tolerance(study: &Study, responses: &[Option<f64>]) -> f64 {
+fn tie_tolerance(study: &Study, responses: impl Iterator<Item = Option<f64>>) -> f64 {
     let rtol = study.rtol();
     let is_time = study.metrics.len() == 1 && study.metrics[0].contains("_time");
     let scale = if is_time {
         study.t_end()
     } else {
-        responses
-            .iter()
-            .flatten()
-            .fold(0.0f64, |m, v| m.max(v.abs()))
+        responses.flatten().fold(0.0f64, |m, v| m.max(v.abs()))
     };
     10.0 * rtol * scale
 }
 
 /// Runs a study into `options.out_dir`, calling `progress(done, total)`.
+/// Each run's record is written to runs.csv as soon as it and every run
+/// before it are done, and then only its outcome is kept.
 pub fn sweep(
     study: &Study,
     options: &SweepOptions,
@@ -136,89 +213,85 @@ pub fn sweep(
     })?;
     let runs_path = dir.join("runs.csv");
     let copy_path = dir.join("study.toml");
-    let mut done: BTreeMap<usize, RunRecord> = BTreeMap::new();
+    let mut outcomes = Outcomes::new(study);
     let mut keep = None;
     if options.resume && runs_path.exists() {
         if copy_path.exists() {
             store::check_study_copy(&copy_path, &study.file)?;
         }
-        // Runs are written in order, so the complete ones are a prefix.
-        let existing = store::read_existing(&runs_path, study)?;
-        keep = Some(existing.complete_bytes);
-        done = existing.records;
+        // Runs are written in order, so the complete ones are runs 1..=k.
+        let complete = store::read_existing(&runs_path, study, |rec| outcomes.push(study, &rec))?;
+        // Nothing complete, not even the header: start the file afresh.
+        keep = (complete > 0).then_some(complete);
     }
     store::write_study_copy(&copy_path, &study.file)?;
-    let resumed_runs = done.len();
+    let resumed_runs = outcomes.runs();
     let mut writer = RunWriter::open(&runs_path, study, keep)?;
-    let todo: Vec<_> = study
-        .runs
-        .iter()
-        .filter(|r| !done.contains_key(&r.run))
-        .collect();
-    let total = study.runs.len();
+    let total = study.run_count();
     let mut finished = resumed_runs;
     progress(finished, total);
-    run_ordered(study, &todo, |rec| -> Result<(), StoreError> {
-        writer.write(study, &rec)?;
-        finished += 1;
-        progress(finished, total);
-        done.insert(rec.run, rec);
-        Ok(())
-    })?;
-    let records: Vec<RunRecord> = done.into_values().collect();
+    run_ordered(
+        study,
+        resumed_runs + 1..total + 1,
+        |r| study.run_spec(r),
+        |rec| -> Result<(), StoreError> {
+            writer.write(study, &rec)?;
+            outcomes.push(study, &rec);
+            finished += 1;
+            progress(finished, total);
+            Ok(())
+        },
+    )?;
     finish(
         study,
-        records,
+        outcomes,
         resumed_runs,
         options.check_full || study.file.study.check_full,
     )
 }
 
-/// Analysis, confirmation and full check from finished records.
+/// Analysis, confirmation and full check from the outcomes of every run.
 pub fn finish(
     study: &Study,
-    records: Vec<RunRecord>,
+    outcomes: Outcomes,
     resumed_runs: usize,
     check_full: bool,
 ) -> Result<SweepResult, SweepError> {
-    let mut treated = Vec::new();
-    for rec in &records {
-        for sim in &rec.sims {
-            let (_, treatment) = response(study, sim);
-            if treatment != Treatment::Measured {
-                treated.push(TreatedRun {
-                    run: rec.run,
-                    condition: sim.condition,
-                    status: sim.status.label().into(),
-                    reason: match &sim.status {
-                        Status::Failed(r) => r.clone(),
-                        _ => "did not settle (or did not move) within the horizon".into(),
-                    },
-                    treatment,
-                });
-            }
-        }
-    }
-    let responses: Vec<Vec<f64>> = records.iter().map(|r| run_responses(study, r)).collect();
-    let run_means: Vec<Option<f64>> = responses
-        .iter()
-        .map(|ys| (!ys.is_empty()).then(|| ys.iter().sum::<f64>() / ys.len() as f64))
-        .collect();
+    let n = outcomes.runs();
     let names: Vec<&str> = study.file.factors.iter().map(|f| f.name.as_str()).collect();
     let sn_type = study.file.response.sn;
-    let tol = tie_tolerance(study, &run_means);
+    let tol = tie_tolerance(study, (0..n).map(|i| outcomes.mean(i)));
     let analysis = match &study.design {
-        Some(d) => Some(analyze(d, &names, &responses, sn_type)?),
+        Some(d) => {
+            if study.noise_conditions.len() <= 1 {
+                // One simulation a run: its response is the run's slice.
+                let responses = outcomes.iter().map(|run| run[0].response_slice());
+                Some(analyze(d, &names, responses, sn_type)?)
+            } else {
+                // Each run's kept responses, as views of one buffer.
+                let kept: Vec<f64> = outcomes
+                    .iter()
+                    .flat_map(|r| r.iter().filter_map(SimOutcome::response))
+                    .collect();
+                let mut at = 0;
+                let responses = outcomes.iter().map(|run| {
+                    let k = run.iter().filter(|s| s.response().is_some()).count();
+                    at += k;
+                    &kept[at - k..at]
+                });
+                Some(analyze(d, &names, responses, sn_type)?)
+            }
+        }
         None => None,
     };
     let confirmation = analysis.as_ref().map(|a| {
         let settings = study.settings_at_levels(&a.optimum_levels);
-        let spec = crate::study::RunSpec {
+        let spec = RunSpec {
             run: 0,
             levels: vec![],
             settings: settings.clone(),
         };
-        let rec = run_one(study, &spec, &crate::runner::metric_columns());
+        let rec = run_one(study, &spec, crate::runner::metric_columns());
         let ys = run_responses(study, &rec);
         let (status, reason) = match rec
             .sims
@@ -245,7 +318,7 @@ pub fn finish(
         }
     });
     let full_check = match (&analysis, check_full) {
-        (Some(a), true) => Some(full_grid(study, a, tol, &records)),
+        (Some(a), true) => Some(full_grid(study, a, tol, &outcomes)),
         _ => None,
     };
     Ok(SweepResult {
@@ -254,57 +327,44 @@ pub fn finish(
             .design
             .as_ref()
             .map_or("lhs".to_string(), |d| d.name().to_string()),
-        runs: records.len(),
+        runs: n,
         noise_conditions: study.noise_conditions.len(),
         response: study.metrics.clone(),
         missing_policy: study.file.study.missing,
-        treated_runs: treated,
-        ties: ties(&measured_means(study, &records, &run_means), tol),
+        // Censored values are bounds, not results, and do not tie.
+        ties: ties(
+            n,
+            |i| outcomes.mean(i).filter(|_| outcomes.all_measured(i)),
+            tol,
+        ),
         tie_tolerance: tol,
-        run_responses: run_means,
         analysis,
         confirmation,
         full_check,
-        records,
+        outcomes,
         resumed_runs,
     })
 }
 
-/// Run means of the runs whose every response was measured: censored
-/// values are bounds, not results, and do not tie.
-fn measured_means(study: &Study, records: &[RunRecord], means: &[Option<f64>]) -> Vec<Option<f64>> {
-    records
-        .iter()
-        .zip(means)
-        .map(|(r, m)| {
-            m.filter(|_| {
-                r.sims
-                    .iter()
-                    .all(|s| response(study, s).1 == Treatment::Measured)
-            })
-        })
-        .collect()
-}
-
-/// Groups of runs whose responses lie within `tol` of each other.
-fn ties(values: &[Option<f64>], tol: f64) -> Vec<Vec<usize>> {
-    let mut order: Vec<(usize, f64)> = values
-        .iter()
-        .enumerate()
-        .filter_map(|(i, v)| v.map(|v| (i + 1, v)))
+/// Groups of the `n` runs whose values lie within `tol` of each other
+/// (`value(i)` of 0-based run i; None: not compared).
+fn ties(n: usize, value: impl Fn(usize) -> Option<f64>, tol: f64) -> Ties {
+    // Indices in value order (4 bytes a run: a grid can be large).
+    let mut order: Vec<u32> = (0..n)
+        .filter(|&i| value(i).is_some())
+        .filter_map(|i| u32::try_from(i).ok())
         .collect();
-    order.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let value = |i: u32| value(i as usize).unwrap_or(f64::NAN);
+    order.sort_by(|&a, &b| value(a).total_cmp(&value(b)).then(a.cmp(&b)));
+    let mut groups = Ties::default();
     let mut i = 0;
     while i < order.len() {
         let mut j = i + 1;
-        while j < order.len() && order[j].1 - order[j - 1].1 <= tol {
+        while j < order.len() && value(order[j]) - value(order[j - 1]) <= tol {
             j += 1;
         }
         if j - i > 1 {
-            let mut g: Vec<usize> = order[i..j].iter().map(|p| p.0).collect();
-            g.sort_unstable();
-            groups.push(g);
+            groups.push(order[i..j].iter().map(|&k| k + 1));
         }
         i = j;
     }
@@ -312,9 +372,9 @@ fn ties(values: &[Option<f64>], tol: f64) -> Vec<Vec<usize>> {
 }
 
 /// Simulates every level combination (in parallel) and ranks them by S/N.
-/// When the study's own design already is that grid, its records are used
+/// When the study's own design already is that grid, its outcomes are used
 /// instead of simulating everything again.
-fn full_grid(study: &Study, a: &Analysis, tol: f64, design_records: &[RunRecord]) -> FullCheck {
+fn full_grid(study: &Study, a: &Analysis, tol: f64, design_outcomes: &Outcomes) -> FullCheck {
     let counts: Vec<usize> = study.file.factors.iter().map(|f| f.levels.len()).collect();
     let Ok(grid) = design::full_factorial(&counts) else {
         return FullCheck {
@@ -329,88 +389,118 @@ fn full_grid(study: &Study, a: &Analysis, tol: f64, design_records: &[RunRecord]
             failed_runs: 0,
         };
     };
-    let specs: Vec<crate::study::RunSpec> = grid
-        .runs()
-        .enumerate()
-        .map(|(i, row)| crate::study::RunSpec {
-            run: i + 1,
-            levels: row.iter().map(|&l| Some(l)).collect(),
-            settings: study.settings_at_levels(row),
-        })
-        .collect();
     let same_grid = study
         .design
         .as_ref()
-        .is_some_and(|d| d.to_rows() == grid.to_rows())
-        && design_records.len() == specs.len();
-    let mut recs = Vec::with_capacity(specs.len());
-    if same_grid {
-        recs.extend(design_records.iter().cloned());
+        .is_some_and(|d| d.runs().eq(grid.runs()))
+        && design_outcomes.runs() == grid.n_runs();
+    let simulated;
+    let outcomes = if same_grid {
+        design_outcomes
     } else {
-        let refs: Vec<&crate::study::RunSpec> = specs.iter().collect();
-        let _ = run_ordered(study, &refs, |r| -> Result<(), ()> {
-            recs.push(r);
-            Ok(())
-        });
-    }
+        let mut out = Outcomes::with_runs(study, grid.n_runs());
+        let spec_of = |r: usize| {
+            grid.run(r - 1).map(|row| RunSpec {
+                run: r,
+                levels: row.iter().map(|&l| Some(l)).collect(),
+                settings: study.settings_at_levels(&row),
+            })
+        };
+        let _ = run_ordered(
+            study,
+            1..grid.n_runs() + 1,
+            spec_of,
+            |rec| -> Result<(), ()> {
+                out.push(study, &rec);
+                Ok(())
+            },
+        );
+        simulated = out;
+        &simulated
+    };
     let sn_type = study.file.response.sn;
-    let scored: Vec<(Vec<usize>, Option<f64>, Option<f64>)> = recs
-        .iter()
-        .zip(grid.runs())
-        .map(|(r, row)| {
-            let ys = run_responses(study, r);
-            let mean = (!ys.is_empty()).then(|| ys.iter().sum::<f64>() / ys.len() as f64);
-            (row.to_vec(), mean, sn_ratio(&ys, sn_type).ok())
+    let mut ys = Vec::new();
+    let sn: Vec<Option<f64>> = (0..outcomes.runs())
+        .map(|i| {
+            ys.clear();
+            ys.extend(outcomes.responses(i));
+            sn_ratio(&ys, sn_type).ok()
         })
         .collect();
-    let failed = recs
+    let levels = |i: usize| grid.run(i).unwrap_or_default();
+    let failed = outcomes
         .iter()
-        .flat_map(|r| &r.sims)
-        .filter(|s| matches!(s.status, Status::Failed(_)))
+        .flatten()
+        .filter(|s| s.status == StatusKind::Failed)
         .count();
-    let best = scored.iter().filter(|s| s.2.is_some()).max_by(|x, y| {
-        x.2.partial_cmp(&y.2)
+    // Best S/N; among equal ones, the lowest levels.
+    let best = (0..sn.len()).filter(|&i| sn[i].is_some()).max_by(|&x, &y| {
+        sn[x]
+            .partial_cmp(&sn[y])
             .unwrap_or(std::cmp::Ordering::Equal)
-            .then(y.0.cmp(&x.0))
+            .then(levels(y).cmp(&levels(x)))
     });
-    let (best_levels, best_response, best_sn) =
-        best.map(|b| (b.0.clone(), b.1, b.2)).unwrap_or_default();
+    let best_response = best.and_then(|b| outcomes.mean(b));
     // Ties on the response scale (solver accuracy), for single responses.
-    let tied: Vec<Vec<usize>> = scored
-        .iter()
-        .filter(|s| {
-            s.0 != best_levels
-                && matches!((s.1, best_response), (Some(x), Some(b)) if (x - b).abs() <= tol)
+    let tied: Vec<Vec<usize>> = (0..sn.len())
+        .filter(|&i| {
+            Some(i) != best
+                && matches!((outcomes.mean(i), best_response), (Some(x), Some(b)) if (x - b).abs() <= tol)
         })
-        .map(|s| s.0.clone())
+        .map(|i| levels(i).to_vec())
         .collect();
-    let opt = scored.iter().find(|s| s.0 == a.optimum_levels);
-    let optimum_rank = opt.and_then(|o| o.2).map(|sn| {
-        1 + scored
-            .iter()
-            .filter(|s| s.2.is_some_and(|x| x > sn))
-            .count()
-    });
-    let found = opt.is_some_and(|o| o.0 == best_levels || tied.contains(&o.0));
-    let _ = best_sn;
+    let opt = (0..sn.len()).find(|&i| levels(i) == a.optimum_levels.as_slice());
+    let optimum_rank = opt
+        .and_then(|o| sn[o])
+        .map(|s| 1 + sn.iter().filter(|x| x.is_some_and(|x| x > s)).count());
+    let found = opt.is_some_and(|o| Some(o) == best || tied.contains(&levels(o)));
     FullCheck {
-        runs: scored.len(),
-        best_levels,
+        runs: sn.len(),
+        best_levels: best.map(|b| levels(b).to_vec()).unwrap_or_default(),
         best_response,
         tied_with_best: tied,
         tie_tolerance: tol,
-        optimum_response: opt.and_then(|o| o.1),
+        optimum_response: opt.and_then(|o| outcomes.mean(o)),
         optimum_rank,
         array_found_best: found,
         failed_runs: failed,
     }
 }
 
-/// Writes analysis.json.
+/// Writes analysis.json (streamed: no copy of it is held in memory).
 pub fn write_analysis(path: &Path, result: &SweepResult) -> Result<(), StoreError> {
-    let text = serde_json::to_string_pretty(result).unwrap_or_default();
-    std::fs::write(path, text + "\n").map_err(|source| StoreError::Io {
+    use std::io::Write;
+    let io = |source: std::io::Error| StoreError::Io {
         path: path.display().to_string(),
         source,
-    })
+    };
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
+    serde_json::to_writer_pretty(&mut out, result).map_err(|e| io(e.into()))?;
+    out.write_all(b"\n").map_err(io)?;
+    out.flush().map_err(io)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ties_group_neighbours_within_the_tolerance_and_serialise_nested() {
+        let values = [
+            Some(1.0),
+            Some(2.0),
+            None,
+            Some(1.05),
+            Some(3.0),
+            Some(2.04),
+        ];
+        let t = ties(values.len(), |i| values[i], 0.06);
+        let groups: Vec<Vec<u32>> = t.groups().map(<[u32]>::to_vec).collect();
+        assert_eq!(groups, vec![vec![1, 4], vec![2, 6]]);
+        assert_eq!(serde_json::to_string(&t).unwrap(), "[[1,4],[2,6]]");
+        // A chain ties through its neighbours; nothing within: no group.
+        let chain = [Some(0.0), Some(0.05), Some(0.1)];
+        assert_eq!(ties(3, |i| chain[i], 0.06).len(), 1);
+        assert!(ties(3, |i| chain[i], 0.01).is_empty());
+    }
 }

@@ -39,9 +39,10 @@ fn csv_dir() -> &'static Path {
 fn feed(text: &str) -> Result<(), TestCaseError> {
     match Study::from_toml(text, csv_dir()) {
         Ok(study) => {
-            prop_assert!(!study.runs.is_empty());
-            for r in &study.runs {
-                prop_assert!(study.params(r, 0).is_ok());
+            prop_assert!(study.run_count() > 0);
+            prop_assert_eq!(study.run_specs().count(), study.run_count());
+            for r in study.run_specs() {
+                prop_assert!(study.params(&r, 0).is_ok());
             }
         }
         Err(e) => prop_assert!(!e.to_string().trim().is_empty(), "empty study error"),

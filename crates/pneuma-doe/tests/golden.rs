@@ -410,8 +410,8 @@ fn response_tables_and_prediction() {
     );
 
     // The saturated additive model gives the data back at every trial.
-    let fit_sn: Vec<f64> = d.runs().map(|r| t_sn.predict(r).unwrap()).collect();
-    let fit_y: Vec<f64> = d.runs().map(|r| t_y.predict(r).unwrap()).collect();
+    let fit_sn: Vec<f64> = d.runs().map(|r| t_sn.predict(&r).unwrap()).collect();
+    let fit_y: Vec<f64> = d.runs().map(|r| t_y.predict(&r).unwrap()).collect();
     assert_all_close(
         &fit_sn,
         &nums(p, "per_trial_additive_fit_check.sn"),

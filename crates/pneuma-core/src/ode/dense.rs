@@ -97,6 +97,20 @@ impl<const N: usize> DenseStep<N> {
         &self.y1
     }
 
+    /// The same step restricted to the listed components (in that order):
+    /// evaluates bit for bit as those components of `self`, in a fraction
+    /// of the memory.
+    pub fn project<const M: usize>(&self, components: [usize; M]) -> DenseStep<M> {
+        let pick = |v: &SVector<f64, N>| SVector::<f64, M>::from_fn(|k, _| v[components[k]]);
+        DenseStep {
+            t0: self.t0,
+            t1: self.t1,
+            h: self.h,
+            coeffs: std::array::from_fn(|k| pick(&self.coeffs[k])),
+            y1: pick(&self.y1),
+        }
+    }
+
     /// Monomial coefficients a_k in θ.
     #[inline]
     pub fn coefficients(&self) -> &[SVector<f64, N>; DENSE_TERMS] {

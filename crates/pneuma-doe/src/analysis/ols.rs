@@ -1,13 +1,16 @@
-//! Ordinary least squares by Householder QR, for the ANOVA tables.
+//! Ordinary least squares by QR, for the ANOVA tables.
 //!
-//! The model matrix `X` (n x p, intercept first) is factored as `X = QR`
-//! without pivoting, so column order is the order of the sequential (type I)
-//! sums of squares. The vector of *effects* `Q'y` then gives those sums
-//! directly: the sequential SS of column `k` is `(Q'y)_k^2`, and the
-//! residual SS is the sum of the squared effects beyond `p` (the approach of
-//! R's `lm`/`anova`). A column whose `|R_kk|` is negligible next to its own
-//! norm lies in the span of the columns before it and is reported as
-//! collinear instead of producing garbage.
+//! The model matrix `X` (n x p, intercept first) is never stored: its rows
+//! are rotated one at a time into the triangular factor `R` (p x p) by
+//! Givens rotations, with the response alongside, so a fit of a 6,561-run
+//! grid needs O(p^2) memory, not O(n p). There is no pivoting, so column
+//! order is the order of the sequential (type I) sums of squares: the
+//! rotated response `z = Q'y` (first p entries) gives them directly, the
+//! sequential SS of column `k` being `z_k^2`, and the residual SS is the sum
+//! of the squares left over in each row (the effects approach of R's
+//! `lm`/`anova`). A column whose `|R_kk|` is negligible next to its own norm
+//! lies in the span of the columns before it and is reported as collinear
+//! instead of producing garbage.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -20,7 +23,7 @@ const COLLINEAR_RTOL: f64 = 1e-10;
 pub(crate) struct Fit {
     /// Coefficients, one per column of `X`.
     pub coefficients: Vec<f64>,
-    /// `Q'y` (length n): the first p are the per-column sequential effects.
+    /// The first p entries of `Q'y`: the per-column sequential effects.
     pub effects: Vec<f64>,
     /// Residual sum of squares.
     pub rss: f64,
@@ -29,43 +32,75 @@ pub(crate) struct Fit {
     pub xtx_inv: DMatrix<f64>,
 }
 
-/// Fits `y ~ X`. `Err(k)` if column `k` (0-based) is collinear with the
-/// columns before it, or if there are fewer rows than columns (then `k` is
-/// the first column that cannot be estimated).
-pub(crate) fn fit(x: &DMatrix<f64>, y: &[f64]) -> Result<Fit, usize> {
-    let (n, p) = x.shape();
+/// Fits `y ~ X` where `row(i, x)` writes row `i` of `X` (length `p`) into
+/// `x`. `Err(k)` if column `k` (0-based) is collinear with the columns
+/// before it, or if there are fewer rows than columns (then `k` is the first
+/// column that cannot be estimated).
+pub(crate) fn fit(p: usize, y: &[f64], row: impl Fn(usize, &mut [f64])) -> Result<Fit, usize> {
+    let n = y.len();
     if n < p {
         return Err(n);
     }
-    let qr = x.clone().qr();
-    let r = qr.r();
+    let mut r = DMatrix::<f64>::zeros(p, p);
+    let mut z = vec![0.0; p];
+    let mut norm2 = vec![0.0; p];
+    let mut x = vec![0.0; p];
+    let mut rss = 0.0;
+    for (i, &yi) in y.iter().enumerate() {
+        row(i, &mut x);
+        for (s, v) in norm2.iter_mut().zip(&x) {
+            *s += v * v;
+        }
+        let mut rest = yi;
+        for k in 0..p {
+            if x[k] == 0.0 {
+                continue;
+            }
+            // The rotation that zeroes x[k] against R[k][k].
+            let h = r[(k, k)].hypot(x[k]);
+            let (c, s) = (r[(k, k)] / h, x[k] / h);
+            r[(k, k)] = h;
+            for j in k + 1..p {
+                let (a, b) = (r[(k, j)], x[j]);
+                r[(k, j)] = c * a + s * b;
+                x[j] = c * b - s * a;
+            }
+            let zk = z[k];
+            z[k] = c * zk + s * rest;
+            rest = c * rest - s * zk;
+        }
+        rss += rest * rest;
+    }
     for k in 0..p {
-        let norm = x.column(k).norm();
+        let norm = norm2[k].sqrt();
         if norm == 0.0 || r[(k, k)].abs() <= COLLINEAR_RTOL * norm {
             return Err(k);
         }
     }
-    let mut qty = DVector::from_column_slice(y);
-    qr.q_tr_mul(&mut qty);
-    let effects: Vec<f64> = qty.iter().copied().collect();
-    let rss = effects[p..].iter().map(|e| e * e).sum();
     let r_inv = r
         .solve_upper_triangular(&DMatrix::identity(p, p))
         .ok_or(p.saturating_sub(1))?;
-    let coefficients = (&r_inv * qty.rows(0, p)).iter().copied().collect();
+    let coefficients = (&r_inv * DVector::from_column_slice(&z))
+        .iter()
+        .copied()
+        .collect();
     let xtx_inv = &r_inv * r_inv.transpose();
     Ok(Fit {
         coefficients,
-        effects,
+        effects: z,
         rss,
         xtx_inv,
     })
 }
 
-/// Builds a model matrix from an intercept column and the given columns.
-pub(crate) fn with_intercept(n: usize, columns: &[Vec<f64>]) -> DMatrix<f64> {
-    let p = 1 + columns.len();
-    DMatrix::from_fn(n, p, |i, j| if j == 0 { 1.0 } else { columns[j - 1][i] })
+/// Fits `y ~ 1 + columns` (`columns[j][i]`: column j at row i).
+pub(crate) fn fit_columns(columns: &[Vec<f64>], y: &[f64]) -> Result<Fit, usize> {
+    fit(1 + columns.len(), y, |i, x| {
+        x[0] = 1.0;
+        for (v, c) in x[1..].iter_mut().zip(columns) {
+            *v = c[i];
+        }
+    })
 }
 
 #[cfg(test)]
@@ -74,8 +109,7 @@ mod tests {
 
     #[test]
     fn recovers_a_line() {
-        let x = with_intercept(4, &[vec![0.0, 1.0, 2.0, 3.0]]);
-        let f = fit(&x, &[1.0, 3.0, 5.0, 7.0]).unwrap();
+        let f = fit_columns(&[vec![0.0, 1.0, 2.0, 3.0]], &[1.0, 3.0, 5.0, 7.0]).unwrap();
         assert!((f.coefficients[0] - 1.0).abs() < 1e-12);
         assert!((f.coefficients[1] - 2.0).abs() < 1e-12);
         assert!(f.rss < 1e-20);
@@ -85,11 +119,37 @@ mod tests {
 
     #[test]
     fn detects_collinearity() {
-        let x = with_intercept(3, &[vec![1.0, 2.0, 3.0], vec![2.0, 4.0, 6.0]]);
-        assert_eq!(fit(&x, &[1.0, 2.0, 2.0]).err(), Some(2));
-        let x = with_intercept(3, &[vec![5.0, 5.0, 5.0]]);
-        assert_eq!(fit(&x, &[1.0, 2.0, 2.0]).err(), Some(1));
-        let x = with_intercept(1, &[vec![1.0]]);
-        assert_eq!(fit(&x, &[1.0]).err(), Some(1));
+        let cols = [vec![1.0, 2.0, 3.0], vec![2.0, 4.0, 6.0]];
+        assert_eq!(fit_columns(&cols, &[1.0, 2.0, 2.0]).err(), Some(2));
+        assert_eq!(
+            fit_columns(&[vec![5.0, 5.0, 5.0]], &[1.0, 2.0, 2.0]).err(),
+            Some(1)
+        );
+        assert_eq!(fit_columns(&[vec![1.0]], &[1.0]).err(), Some(1));
+    }
+
+    #[test]
+    fn matches_the_normal_equations() {
+        // A small well-conditioned problem solved directly: (X'X) b = X'y.
+        let cols = [
+            vec![1.0, 2.0, 3.0, 1.0, 2.0, 3.0, 1.0],
+            vec![0.5, -1.0, 2.0, 3.0, 0.0, 1.0, -2.0],
+        ];
+        let y = [1.0, 2.5, 2.0, 4.0, 3.5, 2.0, -1.0];
+        let f = fit_columns(&cols, &y).unwrap();
+        let x = DMatrix::from_fn(7, 3, |i, j| if j == 0 { 1.0 } else { cols[j - 1][i] });
+        let yv = DVector::from_column_slice(&y);
+        let xtx = x.transpose() * &x;
+        let b = xtx.clone().lu().solve(&(x.transpose() * &yv)).unwrap();
+        let resid = &yv - &x * &b;
+        for k in 0..3 {
+            assert!((f.coefficients[k] - b[k]).abs() < 1e-12, "{k}");
+        }
+        assert!((f.rss - resid.norm_squared()).abs() < 1e-12);
+        let inv = xtx.try_inverse().unwrap();
+        assert!((f.xtx_inv - inv).abs().max() < 1e-12);
+        // The effects split the explained sum of squares.
+        let explained: f64 = f.effects.iter().map(|e| e * e).sum();
+        assert!((explained + f.rss - yv.norm_squared()).abs() < 1e-10);
     }
 }

@@ -29,6 +29,14 @@ pub enum DesignError {
     #[error("factor {factor} has {levels} levels; at least 1 is needed")]
     BadLevelCount { factor: usize, levels: usize },
 
+    /// A factor has more levels than a design cell can hold.
+    #[error("factor {factor} has {levels} levels; at most {max} are supported")]
+    TooManyLevels {
+        factor: usize,
+        levels: usize,
+        max: usize,
+    },
+
     /// A cell holds a level outside `1..=levels`.
     #[error("run {run}, factor {factor}: level {level} is outside 1..={levels}")]
     LevelOutOfRange {

@@ -38,14 +38,27 @@ pub fn full_factorial(level_counts: &[usize]) -> Result<Design, DesignError> {
     if runs > MAX_FULL_FACTORIAL_RUNS {
         return Err(too_many());
     }
+    if let Some((j, &l)) = level_counts
+        .iter()
+        .enumerate()
+        .find(|(_, &l)| l > super::matrix::MAX_LEVELS)
+    {
+        return Err(DesignError::TooManyLevels {
+            factor: j + 1,
+            levels: l,
+            max: super::matrix::MAX_LEVELS,
+        });
+    }
     let k = level_counts.len();
     let mut levels = Vec::with_capacity(runs * k);
-    let mut current = vec![1usize; k];
+    // Cells in the design's own two-byte form (counts checked above).
+    let counts: Vec<u16> = level_counts.iter().map(|&l| l as u16).collect();
+    let mut current = vec![1u16; k];
     for _ in 0..runs {
         levels.extend_from_slice(&current);
         // Odometer increment, last digit fastest.
         for j in (0..k).rev() {
-            if current[j] < level_counts[j] {
+            if current[j] < counts[j] {
                 current[j] += 1;
                 break;
             }
@@ -101,6 +114,15 @@ mod tests {
         assert!(matches!(
             full_factorial(&[usize::MAX, 2]),
             Err(DesignError::TooManyRuns { .. })
+        ));
+        // Cells are two bytes: more levels than that is refused, not wrapped.
+        assert!(matches!(
+            full_factorial(&[70_000, 1]),
+            Err(DesignError::TooManyLevels {
+                factor: 1,
+                levels: 70_000,
+                ..
+            })
         ));
     }
 }

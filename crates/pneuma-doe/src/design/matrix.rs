@@ -15,14 +15,19 @@ use serde::{Deserialize, Serialize};
 
 use super::DesignError;
 
+/// Most levels a design column may have (cells are stored in two bytes).
+pub const MAX_LEVELS: usize = u16::MAX as usize;
+
 /// A `runs x factors` matrix of 1-based level indices plus the number of
 /// levels of each column.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Design {
     /// A label, e.g. `"L9"` or `"full factorial 3x3"`.
     name: String,
-    /// Row-major levels, `n_runs * n_factors` cells, each in `1..=level_counts[j]`.
-    levels: Vec<usize>,
+    /// Row-major levels, `n_runs * n_factors` cells, each in
+    /// `1..=level_counts[j]`; two bytes a cell keeps a 6,561-run grid of 8
+    /// factors at 105 kB.
+    levels: Vec<u16>,
     /// Number of levels of each column.
     level_counts: Vec<usize>,
 }
@@ -48,6 +53,17 @@ impl Design {
                 levels: l,
             });
         }
+        if let Some((j, &l)) = level_counts
+            .iter()
+            .enumerate()
+            .find(|(_, &l)| l > MAX_LEVELS)
+        {
+            return Err(DesignError::TooManyLevels {
+                factor: j + 1,
+                levels: l,
+                max: MAX_LEVELS,
+            });
+        }
         let mut levels = Vec::with_capacity(rows.len() * factors);
         for (i, row) in rows.iter().enumerate() {
             if row.len() != factors {
@@ -66,7 +82,7 @@ impl Design {
                         levels: count,
                     });
                 }
-                levels.push(level);
+                levels.push(level as u16);
             }
         }
         Ok(Design {
@@ -101,14 +117,16 @@ impl Design {
     /// and generated designs of this crate); only debug builds check it.
     pub(super) fn from_trusted_parts(
         name: impl Into<String>,
-        levels: Vec<usize>,
+        levels: Vec<u16>,
         level_counts: Vec<usize>,
     ) -> Design {
         debug_assert!(!level_counts.is_empty() && !levels.is_empty());
         debug_assert_eq!(levels.len() % level_counts.len(), 0);
-        debug_assert!(levels
-            .chunks(level_counts.len())
-            .all(|r| r.iter().zip(&level_counts).all(|(&l, &c)| l >= 1 && l <= c)));
+        debug_assert!(levels.chunks(level_counts.len()).all(|r| r
+            .iter()
+            .zip(&level_counts)
+            .all(|(&l, &c)| l >= 1 && usize::from(l) <= c)));
+        debug_assert!(level_counts.iter().all(|&c| c <= MAX_LEVELS));
         Design {
             name: name.into(),
             levels,
@@ -137,30 +155,46 @@ impl Design {
     }
 
     /// The levels of run `i` (0-based), one per column, or `None` if out of range.
-    pub fn run(&self, i: usize) -> Option<&[usize]> {
+    pub fn run(&self, i: usize) -> Option<Vec<usize>> {
         let k = self.n_factors();
-        self.levels.get(i * k..(i + 1) * k)
+        self.levels
+            .get(i * k..(i + 1) * k)
+            .map(|r| r.iter().map(|&l| usize::from(l)).collect())
     }
 
     /// Iterates over the runs in order.
-    pub fn runs(&self) -> impl Iterator<Item = &[usize]> + '_ {
-        self.levels.chunks(self.n_factors())
+    pub fn runs(&self) -> impl Iterator<Item = Vec<usize>> + '_ {
+        self.levels
+            .chunks(self.n_factors())
+            .map(|r| r.iter().map(|&l| usize::from(l)).collect())
     }
 
     /// The level of column `j` (0-based) in every run, or `None` if `j` is
     /// out of range.
     pub fn column(&self, j: usize) -> Option<Vec<usize>> {
-        (j < self.n_factors()).then(|| self.runs().map(|r| r[j]).collect())
+        let k = self.n_factors();
+        (j < k).then(|| {
+            self.levels
+                .iter()
+                .skip(j)
+                .step_by(k)
+                .map(|&l| usize::from(l))
+                .collect()
+        })
     }
 
     /// The level of run `i`, column `j` (both 0-based).
     pub fn level(&self, i: usize, j: usize) -> Option<usize> {
-        self.run(i).and_then(|r| r.get(j).copied())
+        let k = self.n_factors();
+        (j < k)
+            .then(|| self.levels.get(i * k + j))
+            .flatten()
+            .map(|&l| usize::from(l))
     }
 
     /// The rows as owned vectors.
     pub fn to_rows(&self) -> Vec<Vec<usize>> {
-        self.runs().map(<[usize]>::to_vec).collect()
+        self.runs().collect()
     }
 
     /// True if every level of every column occurs equally often.

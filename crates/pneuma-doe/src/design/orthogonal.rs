@@ -84,7 +84,7 @@ impl OrthogonalArray {
         let levels = self
             .rows
             .iter()
-            .flat_map(|r| r.iter().map(|&l| usize::from(l)))
+            .flat_map(|r| r.iter().map(|&l| u16::from(l)))
             .collect();
         // The const tables are validated by this module's tests (rectangular,
         // levels within 1..=count), so the unchecked constructor is sound.

@@ -34,12 +34,19 @@ pub struct RunSpec {
 }
 
 /// A validated study, ready to run.
+///
+/// The runs of a levelled design are not stored: [`Study::run_spec`] makes
+/// each from its design row when it is needed, so a study's memory does not
+/// grow with its number of runs beyond the design matrix itself.
 #[derive(Debug, Clone)]
 pub struct Study {
     pub file: StudyFile,
     /// The inner design (None for `lhs`).
     pub design: Option<Design>,
-    pub runs: Vec<RunSpec>,
+    /// The runs of a sampled (`lhs`) design; empty for a levelled one.
+    sampled_runs: Vec<RunSpec>,
+    /// Each factor's parameter paths.
+    factor_paths: Vec<Vec<String>>,
     /// Noise conditions (outer array: full factorial of the noise levels);
     /// one empty condition when there is no noise factor.
     pub noise_conditions: Vec<Vec<Setting>>,
@@ -195,21 +202,12 @@ impl Study {
         }
 
         let level_counts: Vec<usize> = file.factors.iter().map(|f| f.levels.len()).collect();
-        let (design, runs) = if lhs {
+        let (design, sampled_runs) = if lhs {
             (None, lhs_runs(&file, &factors)?)
         } else {
-            let d = build_design(&file, &level_counts, dir)?;
-            let runs = d
-                .runs()
-                .enumerate()
-                .map(|(i, row)| RunSpec {
-                    run: i + 1,
-                    levels: row.iter().map(|&l| Some(l)).collect(),
-                    settings: settings_at(&file.factors, &factors, row),
-                })
-                .collect();
-            (Some(d), runs)
+            (Some(build_design(&file, &level_counts, dir)?), Vec::new())
         };
+        let run_count = design.as_ref().map_or(sampled_runs.len(), Design::n_runs);
         let noise_conditions = if file.noise.is_empty() {
             vec![Vec::new()]
         } else {
@@ -218,7 +216,7 @@ impl Study {
                 design::full_factorial(&counts).map_err(|e| bad("noise", "", e.to_string()))?;
             outer
                 .runs()
-                .map(|row| settings_at(&file.noise, &noise, row))
+                .map(|row| settings_at(&file.noise, &noise, &row))
                 .collect()
         };
         let metrics = file.response.metric.to_vec();
@@ -235,11 +233,11 @@ impl Study {
             }
         }
         if let Some(r) = &file.reference {
-            if r.response.len() != runs.len() {
+            if r.response.len() != run_count {
                 return Err(bad(
                     "reference.response",
                     format!("{} values", r.response.len()),
-                    format!("the design has {} runs", runs.len()),
+                    format!("the design has {run_count} runs"),
                 ));
             }
         }
@@ -247,7 +245,8 @@ impl Study {
         let study = Study {
             file,
             design,
-            runs,
+            sampled_runs,
+            factor_paths: factors,
             noise_conditions,
             parameter_paths,
             metrics,
@@ -255,14 +254,39 @@ impl Study {
             base_params,
         };
         // Every run's parameters must be valid before anything is simulated.
-        for r in &study.runs {
+        for r in study.run_specs() {
             for c in 0..study.noise_conditions.len() {
                 study
-                    .params(r, c)
+                    .params(&r, c)
                     .map_err(|e| prefix_key(e, &format!("run {}", r.run)))?;
             }
         }
         Ok(study)
+    }
+
+    /// Number of inner runs.
+    pub fn run_count(&self) -> usize {
+        self.design
+            .as_ref()
+            .map_or(self.sampled_runs.len(), Design::n_runs)
+    }
+
+    /// Inner run `run` (1-based), None outside the design.
+    pub fn run_spec(&self, run: usize) -> Option<RunSpec> {
+        let i = run.checked_sub(1)?;
+        match &self.design {
+            Some(d) => d.run(i).map(|row| RunSpec {
+                run,
+                levels: row.iter().map(|&l| Some(l)).collect(),
+                settings: settings_at(&self.file.factors, &self.factor_paths, &row),
+            }),
+            None => self.sampled_runs.get(i).cloned(),
+        }
+    }
+
+    /// Every inner run, in run order, made one at a time.
+    pub fn run_specs(&self) -> impl Iterator<Item = RunSpec> + '_ {
+        (1..=self.run_count()).filter_map(|r| self.run_spec(r))
     }
 
     /// The study's name.
@@ -315,12 +339,6 @@ impl Study {
     /// Settings of the factors at 1-based `levels` (for the confirmation run
     /// and the full grid).
     pub fn settings_at_levels(&self, levels: &[usize]) -> Vec<Setting> {
-        let paths: Vec<Vec<String>> = self
-            .file
-            .factors
-            .iter()
-            .map(|f| f.parameters.to_vec())
-            .collect();
-        settings_at(&self.file.factors, &paths, levels)
+        settings_at(&self.file.factors, &self.factor_paths, levels)
     }
 }

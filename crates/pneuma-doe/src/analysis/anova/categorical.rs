@@ -383,7 +383,6 @@ fn sequential_terms(
     names: &[String],
     y: &[f64],
 ) -> Result<Vec<Term>, AnalysisError> {
-    let n = design.n_runs();
     let mut columns: Vec<Vec<f64>> = Vec::new();
     let mut owner: Vec<usize> = Vec::new();
     for j in 0..design.n_factors() {
@@ -405,8 +404,7 @@ fn sequential_terms(
             owner.push(j);
         }
     }
-    let x = ols::with_intercept(n, &columns);
-    let fit = ols::fit(&x, y).map_err(|k| AnalysisError::RankDeficient {
+    let fit = ols::fit_columns(&columns, y).map_err(|k| AnalysisError::RankDeficient {
         term: k
             .checked_sub(1)
             .and_then(|c| owner.get(c))

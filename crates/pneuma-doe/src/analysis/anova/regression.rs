@@ -68,10 +68,16 @@ pub fn regression_anova<S: AsRef<str>>(
     factor_names: &[S],
     response: &[f64],
 ) -> Result<RegressionAnova, AnalysisError> {
-    let columns: Vec<Vec<f64>> = (0..design.n_factors())
-        .map(|j| design.runs().map(|r| r[j] as f64).collect())
-        .collect();
-    regression_anova_numeric(&columns, factor_names, response)
+    let n = design.n_runs();
+    if response.len() != n {
+        return Err(AnalysisError::LengthMismatch {
+            what: "response (one value per run)".into(),
+            expected: n,
+            found: response.len(),
+        });
+    }
+    let level = |i: usize, j: usize| design.level(i, j).map_or(f64::NAN, |l| l as f64);
+    regression(design.n_factors(), factor_names, response, level)
 }
 
 /// Regression ANOVA on arbitrary numeric columns (`columns[f][run]`), e.g. the
@@ -100,6 +106,26 @@ pub fn regression_anova_numeric<S: AsRef<str>>(
         }
         check_finite(c, name.as_ref())?;
     }
+    regression(columns.len(), names, response, |i, j| columns[j][i])
+}
+
+/// The regression ANOVA of `response` on `terms` numeric terms, term `j` of
+/// run `i` being `value(i, j)`.
+fn regression<S: AsRef<str>>(
+    terms: usize,
+    names: &[S],
+    response: &[f64],
+    value: impl Fn(usize, usize) -> f64,
+) -> Result<RegressionAnova, AnalysisError> {
+    check_finite(response, "response")?;
+    let n = response.len();
+    if names.len() != terms {
+        return Err(AnalysisError::LengthMismatch {
+            what: "term names (one per column)".into(),
+            expected: terms,
+            found: names.len(),
+        });
+    }
     if n < 2 {
         return Err(AnalysisError::TooFewObservations {
             what: "regression".into(),
@@ -116,9 +142,19 @@ pub fn regression_anova_numeric<S: AsRef<str>>(
     };
     let collinear = |k: usize| AnalysisError::RankDeficient { term: term(k) };
 
-    let x = ols::with_intercept(n, columns);
-    let full: Fit = ols::fit(&x, response).map_err(collinear)?;
-    let p = columns.len() + 1;
+    // Row i of the model matrix without term `skip` (none: usize::MAX).
+    let model_row = |skip: usize| {
+        let value = &value;
+        move |i: usize, x: &mut [f64]| {
+            x[0] = 1.0;
+            let kept = (0..terms).filter(|&j| j != skip);
+            for (v, j) in x[1..].iter_mut().zip(kept) {
+                *v = value(i, j);
+            }
+        }
+    };
+    let p = terms + 1;
+    let full: Fit = ols::fit(p, response, model_row(usize::MAX)).map_err(collinear)?;
     let df_error = n - p;
     let ss_total = total_ss(response);
     let ss_error = full.rss;
@@ -158,15 +194,10 @@ pub fn regression_anova_numeric<S: AsRef<str>>(
         .collect();
     let mut adjusted = Vec::with_capacity(p + 1);
     for k in 1..p {
-        let reduced: Vec<Vec<f64>> = columns
-            .iter()
-            .enumerate()
-            .filter(|&(j, _)| j + 1 != k)
-            .map(|(_, c)| c.clone())
-            .collect();
-        let x_red = ols::with_intercept(n, &reduced);
         // Dropping a column from a full-rank model keeps it full rank.
-        let rss_red = ols::fit(&x_red, response).map_err(collinear)?.rss;
+        let rss_red = ols::fit(p - 1, response, model_row(k - 1))
+            .map_err(collinear)?
+            .rss;
         adjusted.push(term_row(k, (rss_red - ss_error).max(0.0)));
     }
     for table in [&mut sequential, &mut adjusted] {

@@ -1,0 +1,206 @@
+//! What a sweep keeps of each run once its row is in runs.csv: the response
+//! of each simulation and a few flags, enough for the analysis, the report
+//! and the full-grid check. Every metric stays in runs.csv only, so a
+//! sweep's memory grows by a few dozen bytes per run, not by its records.
+
+use crate::responses::{response, Treatment};
+use crate::runner::{metric_columns, RunRecord, Status};
+use crate::study::Study;
+use serde::Serialize;
+
+/// A simulation's status without its failure reason.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StatusKind {
+    Ok,
+    NotSettled,
+    Failed,
+}
+
+impl SimOutcome {
+    /// The response after the missing-response policy (None: excluded).
+    pub fn response(&self) -> Option<f64> {
+        (self.treatment != Treatment::Excluded).then_some(self.value)
+    }
+
+    /// The same as a slice of zero or one value.
+    pub fn response_slice(&self) -> &[f64] {
+        match self.treatment {
+            Treatment::Excluded => &[],
+            _ => std::slice::from_ref(&self.value),
+        }
+    }
+}
+
+impl StatusKind {
+    /// The word written in runs.csv.
+    pub fn label(self) -> &'static str {
+        match self {
+            StatusKind::Ok => "ok",
+            StatusKind::NotSettled => "not-settled",
+            StatusKind::Failed => "failed",
+        }
+    }
+}
+
+/// What is kept of one simulation (16 bytes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimOutcome {
+    /// The response after the missing-response policy; meaningless when
+    /// the treatment is `Excluded` (see [`SimOutcome::response`]).
+    value: f64,
+    pub treatment: Treatment,
+    pub status: StatusKind,
+    /// Whether each cylinder left rest (None for a failed simulation).
+    pub moved_a: Option<bool>,
+    pub moved_b: Option<bool>,
+}
+
+/// Why a simulation that did not fail has no response.
+const NOT_SETTLED: &str = "did not settle (or did not move) within the horizon";
+
+/// A simulation that entered the analysis without a measured response, or
+/// not at all (made on demand from the outcomes: a grid can have thousands).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TreatedRun<'a> {
+    pub run: usize,
+    pub condition: usize,
+    pub status: &'static str,
+    pub reason: &'a str,
+    pub treatment: Treatment,
+}
+
+/// Outcomes of a study's runs in run order, every run with one outcome
+/// per noise condition.
+#[derive(Debug, Clone, Default)]
+pub struct Outcomes {
+    conditions: usize,
+    sims: Vec<SimOutcome>,
+    /// The reasons of the failed simulations, by index into `sims`.
+    failures: Vec<(usize, Box<str>)>,
+}
+
+impl Outcomes {
+    /// Empty, with room for the study's runs.
+    pub fn new(study: &Study) -> Self {
+        Self::with_runs(study, study.run_count())
+    }
+
+    /// Empty, with room for `runs` runs of the study's noise conditions.
+    pub fn with_runs(study: &Study, runs: usize) -> Self {
+        let conditions = study.noise_conditions.len().max(1);
+        Outcomes {
+            conditions,
+            sims: Vec::with_capacity(runs * conditions),
+            failures: Vec::new(),
+        }
+    }
+
+    /// Outcomes of finished records (in run order).
+    pub fn from_records(study: &Study, records: &[RunRecord]) -> Self {
+        let mut out = Outcomes::new(study);
+        for r in records {
+            out.push(study, r);
+        }
+        out
+    }
+
+    /// Adds the next run's record.
+    pub fn push(&mut self, study: &Study, rec: &RunRecord) {
+        let columns = metric_columns();
+        let flag = |sim: &crate::runner::SimRecord, name: &str| {
+            let i = columns.iter().position(|c| c == name)?;
+            sim.metrics[i].map(|v| v != 0.0)
+        };
+        for sim in &rec.sims {
+            let (value, treatment) = response(study, sim);
+            let status = match sim.status {
+                Status::Ok => StatusKind::Ok,
+                Status::NotSettled => StatusKind::NotSettled,
+                Status::Failed(_) => StatusKind::Failed,
+            };
+            if let Status::Failed(reason) = &sim.status {
+                self.failures
+                    .push((self.sims.len(), reason.as_str().into()));
+            }
+            self.sims.push(SimOutcome {
+                value: value.unwrap_or(f64::NAN),
+                treatment: if value.is_some() {
+                    treatment
+                } else {
+                    Treatment::Excluded
+                },
+                status,
+                moved_a: flag(sim, "moved_a"),
+                moved_b: flag(sim, "moved_b"),
+            });
+        }
+        // A record short of conditions (never made by the runner) is padded
+        // as failed so that runs stay aligned.
+        for _ in rec.sims.len()..self.conditions {
+            self.failures
+                .push((self.sims.len(), "no record for this noise condition".into()));
+            self.sims.push(SimOutcome {
+                value: f64::NAN,
+                treatment: Treatment::Excluded,
+                status: StatusKind::Failed,
+                moved_a: None,
+                moved_b: None,
+            });
+        }
+    }
+
+    /// Number of runs.
+    pub fn runs(&self) -> usize {
+        self.sims.len() / self.conditions.max(1)
+    }
+
+    /// The outcomes of the run at 0-based index `i`.
+    pub fn run(&self, i: usize) -> &[SimOutcome] {
+        let c = self.conditions;
+        self.sims.get(i * c..(i + 1) * c).unwrap_or(&[])
+    }
+
+    /// Every run's outcomes, in run order.
+    pub fn iter(&self) -> impl Iterator<Item = &[SimOutcome]> + '_ {
+        self.sims.chunks(self.conditions.max(1))
+    }
+
+    /// The simulations without a measured response, in run order.
+    pub fn treated(&self) -> impl Iterator<Item = TreatedRun<'_>> + '_ {
+        let c = self.conditions.max(1);
+        let mut failures = self.failures.iter().peekable();
+        self.sims.iter().enumerate().filter_map(move |(k, s)| {
+            let failure = failures.next_if(|f| f.0 == k).map(|f| &*f.1);
+            (s.treatment != Treatment::Measured).then(|| TreatedRun {
+                run: k / c + 1,
+                condition: k % c + 1,
+                status: s.status.label(),
+                reason: failure.unwrap_or(match s.status {
+                    StatusKind::Failed => "failed",
+                    _ => NOT_SETTLED,
+                }),
+                treatment: s.treatment,
+            })
+        })
+    }
+
+    /// The kept responses of run `i` (noise conditions, excluded ones left out).
+    pub fn responses(&self, i: usize) -> impl Iterator<Item = f64> + '_ {
+        self.run(i).iter().filter_map(SimOutcome::response)
+    }
+
+    /// Mean kept response of run `i`, None without one.
+    pub fn mean(&self, i: usize) -> Option<f64> {
+        let (n, sum) = self
+            .responses(i)
+            .fold((0usize, 0.0), |(n, s), y| (n + 1, s + y));
+        (n > 0).then(|| sum / n as f64)
+    }
+
+    /// Whether every simulation of run `i` has a measured response.
+    pub fn all_measured(&self, i: usize) -> bool {
+        self.run(i)
+            .iter()
+            .all(|s| s.treatment == Treatment::Measured)
+    }
+}
