@@ -1,7 +1,8 @@
 //! Pieces of a sweep for embedders (the Python bindings, a distributed
 //! runner): run a chosen subset of a study's runs in the current rayon pool,
 //! and read runs.csv-style rows back into [`RunRecord`]s so that records
-//! computed elsewhere can be analysed with [`crate::sweep::finish`].
+//! computed elsewhere can be analysed: [`crate::outcome::Outcomes::from_records`]
+//! then [`crate::sweep::finish`].
 
 use crate::runner::{metric_columns, run_one, RunRecord};
 use crate::store;

@@ -32,11 +32,23 @@ pub(crate) struct Fit {
     pub xtx_inv: DMatrix<f64>,
 }
 
-/// Fits `y ~ X` where `row(i, x)` writes row `i` of `X` (length `p`) into
-/// `x`. `Err(k)` if column `k` (0-based) is collinear with the columns
-/// before it, or if there are fewer rows than columns (then `k` is the first
-/// column that cannot be estimated).
-pub(crate) fn fit(p: usize, y: &[f64], row: impl Fn(usize, &mut [f64])) -> Result<Fit, usize> {
+/// The triangular factor of a least-squares problem: `R`, `z = (Q'y)[..p]`
+/// and the residual sum of squares.
+struct Triangular {
+    r: DMatrix<f64>,
+    z: Vec<f64>,
+    rss: f64,
+}
+
+/// Rotates the rows of `X` (`row(i, x)` writes row `i`, length `p`) and `y`
+/// into triangular form. `Err(k)` if column `k` (0-based) is collinear with
+/// the columns before it, or if there are fewer rows than columns (then `k`
+/// is the first column that cannot be estimated).
+fn triangularise(
+    p: usize,
+    y: &[f64],
+    row: impl Fn(usize, &mut [f64]),
+) -> Result<Triangular, usize> {
     let n = y.len();
     if n < p {
         return Err(n);
@@ -56,8 +68,10 @@ pub(crate) fn fit(p: usize, y: &[f64], row: impl Fn(usize, &mut [f64])) -> Resul
             if x[k] == 0.0 {
                 continue;
             }
-            // The rotation that zeroes x[k] against R[k][k].
-            let h = r[(k, k)].hypot(x[k]);
+            // The rotation that zeroes x[k] against R[k][k]. (Design levels
+            // and responses are far from overflow, so no `hypot`: it costs
+            // several times more and this is the inner loop.)
+            let h = (r[(k, k)] * r[(k, k)] + x[k] * x[k]).sqrt();
             let (c, s) = (r[(k, k)] / h, x[k] / h);
             r[(k, k)] = h;
             for j in k + 1..p {
@@ -77,6 +91,13 @@ pub(crate) fn fit(p: usize, y: &[f64], row: impl Fn(usize, &mut [f64])) -> Resul
             return Err(k);
         }
     }
+    Ok(Triangular { r, z, rss })
+}
+
+/// Fits `y ~ X` where `row(i, x)` writes row `i` of `X` (length `p`) into
+/// `x`. Errors as [`triangularise`].
+pub(crate) fn fit(p: usize, y: &[f64], row: impl Fn(usize, &mut [f64])) -> Result<Fit, usize> {
+    let Triangular { r, z, rss } = triangularise(p, y, row)?;
     let r_inv = r
         .solve_upper_triangular(&DMatrix::identity(p, p))
         .ok_or(p.saturating_sub(1))?;
@@ -91,6 +112,16 @@ pub(crate) fn fit(p: usize, y: &[f64], row: impl Fn(usize, &mut [f64])) -> Resul
         rss,
         xtx_inv,
     })
+}
+
+/// The residual sum of squares of `y ~ X` alone (what a reduced model of
+/// an ANOVA needs). Errors as [`triangularise`].
+pub(crate) fn residual_ss(
+    p: usize,
+    y: &[f64],
+    row: impl Fn(usize, &mut [f64]),
+) -> Result<f64, usize> {
+    triangularise(p, y, row).map(|t| t.rss)
 }
 
 /// Fits `y ~ 1 + columns` (`columns[j][i]`: column j at row i).

@@ -87,9 +87,9 @@ pub fn response_table<S: AsRef<str>>(
         let k = design.level_counts()[j];
         let mut sums = vec![0.0; k];
         let mut runs = vec![0usize; k];
-        for (run, &y) in design.runs().zip(response) {
-            sums[run[j] - 1] += y;
-            runs[run[j] - 1] += 1;
+        for (l, &y) in design.column_levels(j).zip(response) {
+            sums[l - 1] += y;
+            runs[l - 1] += 1;
         }
         let level_means: Vec<Option<f64>> = sums
             .iter()

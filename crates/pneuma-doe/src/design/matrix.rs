@@ -172,15 +172,15 @@ impl Design {
     /// The level of column `j` (0-based) in every run, or `None` if `j` is
     /// out of range.
     pub fn column(&self, j: usize) -> Option<Vec<usize>> {
+        (j < self.n_factors()).then(|| self.column_levels(j).collect())
+    }
+
+    /// The level of column `j` (0-based) in each run in turn, without a
+    /// copy; empty if `j` is out of range.
+    pub fn column_levels(&self, j: usize) -> impl Iterator<Item = usize> + '_ {
         let k = self.n_factors();
-        (j < k).then(|| {
-            self.levels
-                .iter()
-                .skip(j)
-                .step_by(k)
-                .map(|&l| usize::from(l))
-                .collect()
-        })
+        let cells = if j < k { &self.levels[j..] } else { &[] };
+        cells.iter().step_by(k.max(1)).map(|&l| usize::from(l))
     }
 
     /// The level of run `i`, column `j` (both 0-based).
@@ -213,8 +213,8 @@ impl Design {
             (a + 1..k).all(|b| {
                 let (la, lb) = (self.level_counts[a], self.level_counts[b]);
                 let mut counts = vec![0usize; la * lb];
-                for r in self.runs() {
-                    counts[(r[a] - 1) * lb + (r[b] - 1)] += 1;
+                for (x, y) in self.column_levels(a).zip(self.column_levels(b)) {
+                    counts[(x - 1) * lb + (y - 1)] += 1;
                 }
                 counts.windows(2).all(|w| w[0] == w[1])
             })
@@ -228,8 +228,8 @@ impl Design {
             return Vec::new();
         };
         let mut freq = vec![0usize; count];
-        for r in self.runs() {
-            freq[r[j] - 1] += 1;
+        for l in self.column_levels(j) {
+            freq[l - 1] += 1;
         }
         freq
     }

@@ -133,5 +133,13 @@ mod assign_tests {
         assert_eq!(d.run(2), None);
         assert_eq!(d.level(1, 0), Some(2));
         assert_eq!(d.level_frequencies(0), [1, 1]);
+        assert_eq!(d.column_levels(1).collect::<Vec<_>>(), [2, 1]);
+        assert_eq!(d.column_levels(2).count(), 0);
+        assert_eq!(d.level(0, 2), None);
+        // More levels than a two-byte cell holds are refused.
+        assert!(matches!(
+            Design::from_rows("x", &[vec![1]], vec![70_000]),
+            Err(DesignError::TooManyLevels { factor: 1, .. })
+        ));
     }
 }

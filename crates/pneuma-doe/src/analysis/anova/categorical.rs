@@ -334,8 +334,8 @@ fn proportionally_orthogonal(design: &Design) -> bool {
         (a + 1..k).all(|b| {
             let lb = design.level_counts()[b];
             let mut joint = vec![0usize; design.level_counts()[a] * lb];
-            for r in design.runs() {
-                joint[(r[a] - 1) * lb + (r[b] - 1)] += 1;
+            for (x, y) in design.column_levels(a).zip(design.column_levels(b)) {
+                joint[(x - 1) * lb + (y - 1)] += 1;
             }
             joint
                 .iter()
@@ -348,8 +348,8 @@ fn proportionally_orthogonal(design: &Design) -> bool {
 /// Per-level `(runs, total)` of column `j`.
 fn level_totals(design: &Design, j: usize, y: &[f64]) -> Vec<(usize, f64)> {
     let mut out = vec![(0usize, 0.0); design.level_counts()[j]];
-    for (r, &v) in design.runs().zip(y) {
-        let slot = &mut out[r[j] - 1];
+    for (l, &v) in design.column_levels(j).zip(y) {
+        let slot = &mut out[l - 1];
         slot.0 += 1;
         slot.1 += v;
     }
@@ -397,8 +397,8 @@ fn sequential_terms(
         for &level in present.iter().skip(1) {
             columns.push(
                 design
-                    .runs()
-                    .map(|r| f64::from(u8::from(r[j] == level)))
+                    .column_levels(j)
+                    .map(|l| f64::from(u8::from(l == level)))
                     .collect(),
             );
             owner.push(j);

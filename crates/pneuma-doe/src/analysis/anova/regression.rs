@@ -195,9 +195,7 @@ fn regression<S: AsRef<str>>(
     let mut adjusted = Vec::with_capacity(p + 1);
     for k in 1..p {
         // Dropping a column from a full-rank model keeps it full rank.
-        let rss_red = ols::fit(p - 1, response, model_row(k - 1))
-            .map_err(collinear)?
-            .rss;
+        let rss_red = ols::residual_ss(p - 1, response, model_row(k - 1)).map_err(collinear)?;
         adjusted.push(term_row(k, (rss_red - ss_error).max(0.0)));
     }
     for table in [&mut sequential, &mut adjusted] {
