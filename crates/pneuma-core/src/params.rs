@@ -249,7 +249,8 @@ pub struct Simulation {
     /// Absolute tolerance on positions (m); velocities, pressures and air
     /// masses get theirs scaled from it (see `model::absolute_tolerances`).
     pub atol_position: f64,
-    /// Integrator: `rodas4` (default; stiff) or `dopri5` (explicit).
+    /// Integrator: `rodas4` (default; stiff), `rodas4p2` (stiff, order 4),
+    /// `rodas5p` (stiff, order 5) or `dopri5` (explicit).
     pub method: Method,
     /// Settling band eps as a fraction of the step size (-).
     pub settling_band: f64,

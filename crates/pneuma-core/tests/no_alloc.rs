@@ -110,6 +110,15 @@ fn solver_steps_allocate_nothing() {
         allocs, 0,
         "Rodas4 physical: {allocs} allocations in {taken} steps"
     );
+    // Rodas4P2 and Rodas5P, the whole paper run.
+    for method in [Method::Rodas4p2, Method::Rodas5p] {
+        let (allocs, taken) = allocations_while_stepping::<N_STATIC>(&paper, method, 5.0, 100_000);
+        assert!(taken > 100, "{method}: {taken} steps");
+        assert_eq!(
+            allocs, 0,
+            "{method} paper: {allocs} allocations in {taken} steps"
+        );
+    }
     // DOPRI5: a few thousand steps of the stiff start.
     let (allocs, taken) =
         allocations_while_stepping::<N_STATIC>(&paper, Method::Dopri5, 5.0, 5_000);

@@ -3,6 +3,10 @@
 //!
 //! - [`Method::Rodas4`]: stiff, L-stable Rosenbrock method of order 4(3)
 //!   with third-order dense output (one LU per step, analytic Jacobian).
+//! - [`Method::Rodas4p2`]: Steinebach's Rodas4P2, order 4(3) like Rodas4
+//!   with less order reduction on stiff problems.
+//! - [`Method::Rodas5p`]: Steinebach's Rodas5P, stiff, L-stable Rosenbrock
+//!   of order 5(4), 8 stages, fourth-order dense output.
 //! - [`Method::Dopri5`]: explicit Dormand-Prince 5(4) with fourth-order
 //!   dense output, for non-stiff problems.
 //!

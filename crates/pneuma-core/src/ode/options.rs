@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::control::{ControllerKind, StepController};
 use super::error::SolverError;
-use super::tableau::{DOPRI5, RODAS4};
+use super::tableau::{DOPRI5, RODAS4, RODAS4P2, RODAS5P};
 use std::fmt;
 
 /// Integration method.
@@ -15,6 +15,13 @@ use std::fmt;
 pub enum Method {
     /// Rodas4 (stiff, L-stable Rosenbrock, order 4(3)); needs the Jacobian.
     Rodas4,
+    /// Rodas4P2 (Steinebach 2020; stiff, L-stable Rosenbrock, order 4(3),
+    /// 6 stages like Rodas4, less order reduction on stiff problems); needs
+    /// the Jacobian.
+    Rodas4p2,
+    /// Rodas5P (Steinebach 2023; stiff, L-stable Rosenbrock, order 5(4),
+    /// 8 stages); needs the Jacobian.
+    Rodas5p,
     /// Dormand-Prince 5(4) (explicit, non-stiff problems only).
     Dopri5,
 }
@@ -24,28 +31,40 @@ impl Method {
     pub fn order(self) -> u32 {
         match self {
             Method::Rodas4 => RODAS4.order,
+            Method::Rodas4p2 => RODAS4P2.order,
+            Method::Rodas5p => RODAS5P.order,
             Method::Dopri5 => DOPRI5.order,
         }
     }
 
-    /// Lower-case name, as in serialised options ("rodas4", "dopri5").
+    /// Lower-case name, as in serialised options ("rodas4", "rodas4p2",
+    /// "rodas5p", "dopri5").
     pub fn name(self) -> &'static str {
         match self {
             Method::Rodas4 => "rodas4",
+            Method::Rodas4p2 => "rodas4p2",
+            Method::Rodas5p => "rodas5p",
             Method::Dopri5 => "dopri5",
         }
+    }
+
+    /// Whether the method is a Rosenbrock method (uses the Jacobian).
+    pub fn is_rosenbrock(self) -> bool {
+        matches!(self, Method::Rodas4 | Method::Rodas4p2 | Method::Rodas5p)
     }
 
     fn embedded_order(self) -> u32 {
         match self {
             Method::Rodas4 => RODAS4.embedded_order,
+            Method::Rodas4p2 => RODAS4P2.embedded_order,
+            Method::Rodas5p => RODAS5P.embedded_order,
             Method::Dopri5 => DOPRI5.embedded_order,
         }
     }
 
     pub(crate) fn controller(self) -> StepController {
         match self {
-            Method::Rodas4 => {
+            Method::Rodas4 | Method::Rodas4p2 | Method::Rodas5p => {
                 StepController::new(ControllerKind::Predictive, self.embedded_order())
             }
             Method::Dopri5 => {
@@ -168,5 +187,11 @@ mod tests {
             Method::Dopri5
         );
         assert_eq!(Method::Rodas4.to_string(), "rodas4");
+        assert_eq!(
+            serde_json::from_str::<Method>("\"rodas5p\"").unwrap(),
+            Method::Rodas5p
+        );
+        assert_eq!(Method::Rodas5p.to_string(), "rodas5p");
+        assert_eq!(Method::Rodas4p2.to_string(), "rodas4p2");
     }
 }

@@ -1,9 +1,11 @@
-//! One step of a (linearly implicit) Rosenbrock method, Rodas4 by default.
+//! One step of a (linearly implicit) Rosenbrock method: Rodas4 (default),
+//! Rodas4P2 or Rodas5P.
 //!
 //! A Rosenbrock method replaces the Newton iterations of an implicit
 //! Runge-Kutta method by one linear solve per stage with the exact Jacobian:
-//! one LU decomposition of W = I/(γh) − J per step, then six
-//! back-substitutions. This makes it robust on very stiff problems (it is
+//! one LU decomposition of W = I/(γh) − J per step, then one
+//! back-substitution per stage (six for Rodas4 and Rodas4P2, eight for
+//! Rodas5P). This makes it robust on very stiff problems (all three are
 //! L-stable) at the cost of requiring an accurate Jacobian.
 
 use nalgebra::{Const, DimMin, SMatrix, SVector};
@@ -119,8 +121,8 @@ pub(crate) fn trial_step<const N: usize, const S: usize, Sys: OdeSystem<N>>(
     }
     let inv_h = 1.0 / h;
     let has_ft = ft.iter().any(|&v| v != 0.0);
-    // Stiffly accurate methods (Rodas4) evaluate the last stage at the
-    // embedded solution and y1 = that + u_S: the sum of the m_i u_i is
+    // Stiffly accurate methods (all three Rodas) evaluate the last stage at
+    // the embedded solution and y1 = that + u_S: the sum of the m_i u_i is
     // already known then.
     let stiffly_accurate = tab.m[S - 1] == 1.0 && (0..S - 1).all(|j| tab.m[j] == tab.a[S - 1][j]);
     let mut y_last = *y;
@@ -183,22 +185,22 @@ pub(crate) fn dense_output<const N: usize, const S: usize>(
     y1: &SVector<f64, N>,
     u: &[SVector<f64, N>; S],
 ) -> DenseStep<N> {
-    let mut q2 = SVector::<f64, N>::zeros();
-    let mut q3 = SVector::<f64, N>::zeros();
-    for (i, ui) in u.iter().enumerate() {
-        if tab.dense[0][i] != 0.0 {
-            q2.axpy(tab.dense[0][i], ui, 1.0);
-        }
-        if tab.dense[1][i] != 0.0 {
-            q3.axpy(tab.dense[1][i], ui, 1.0);
+    let mut q = [SVector::<f64, N>::zeros(); 3];
+    for (qk, dk) in q.iter_mut().zip(&tab.dense) {
+        for (ui, &d) in u.iter().zip(dk) {
+            if d != 0.0 {
+                qk.axpy(d, ui, 1.0);
+            }
         }
     }
-    // (1−θ) y0 + θ (y1 + (1−θ)(q2 + θ q3)) in monomials:
-    // y0 + θ (y1 − y0 + q2) + θ² (q3 − q2) − θ³ q3.
+    let [q1, q2, q3] = q;
+    // (1−θ) y0 + θ (y1 + (1−θ)(q1 + θ (q2 + θ q3))) in monomials:
+    // y0 + θ (y1 − y0 + q1) + θ² (q2 − q1) + θ³ (q3 − q2) − θ⁴ q3.
     let mut coeffs = [SVector::<f64, N>::zeros(); DENSE_TERMS];
     coeffs[0] = *y;
-    coeffs[1] = y1 - y + q2;
-    coeffs[2] = q3 - q2;
-    coeffs[3] = -q3;
+    coeffs[1] = y1 - y + q1;
+    coeffs[2] = q2 - q1;
+    coeffs[3] = q3 - q2;
+    coeffs[4] = -q3;
     DenseStep::new(t, t + h, coeffs, *y1)
 }

@@ -13,7 +13,7 @@ use super::linear::{Structure, StructuredLu};
 use super::options::{Method, SolverOptions, Stats};
 use super::problem::OdeSystem;
 use super::rosenbrock::{dense_output, trial_step};
-use super::tableau::RODAS4;
+use super::tableau::{RosenbrockTableau, RODAS4, RODAS4P2, RODAS5P};
 
 /// Which kind of failure made the last reduction of h.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -24,8 +24,8 @@ enum Failure {
     Singular,
 }
 
-/// Number of stages of Rodas4.
-const RODAS4_STAGES: usize = 6;
+/// Largest number of stages of the Rosenbrock methods (Rodas5P's).
+const MAX_STAGES: usize = 8;
 
 /// Maximum consecutive singular iteration matrices before giving up.
 const MAX_SINGULAR: usize = 5;
@@ -43,13 +43,14 @@ pub struct Solver<'a, const N: usize, S: OdeSystem<N>> {
     /// f(t, y), valid if `f_valid`.
     f: SVector<f64, N>,
     f_valid: bool,
-    /// ∂f/∂y and ∂f/∂t at (t, y), valid if `jac_valid` (Rodas4 only).
+    /// ∂f/∂y and ∂f/∂t at (t, y), valid if `jac_valid` (Rosenbrock only).
     jac: SMatrix<f64, N, N>,
     ft: SVector<f64, N>,
     /// Block structure of `jac` (valid with it).
     structure: Structure<N>,
-    /// Stages and factorised iteration matrix of the last Rodas4 trial step.
-    stages: [SVector<f64, N>; RODAS4_STAGES],
+    /// Stages (the method's first ones) and factorised iteration matrix of the
+    /// last Rosenbrock trial step.
+    stages: [SVector<f64, N>; MAX_STAGES],
     lu: StructuredLu<N>,
     jac_valid: bool,
     /// Step size to try next.
@@ -123,7 +124,7 @@ where
             jac: SMatrix::zeros(),
             ft: SVector::zeros(),
             structure: Structure::dense(),
-            stages: [SVector::zeros(); RODAS4_STAGES],
+            stages: [SVector::zeros(); MAX_STAGES],
             lu: StructuredLu::new(),
             jac_valid: false,
             h: h.min(options.h_max),
@@ -184,6 +185,47 @@ where
         self.jac_valid = true;
     }
 
+    /// One trial step of the K-stage Rosenbrock method `tab` into `self.stages`.
+    #[inline]
+    fn rosenbrock_trial<const K: usize>(
+        &mut self,
+        tab: &RosenbrockTableau<K>,
+        h: f64,
+    ) -> Option<(SVector<f64, N>, SVector<f64, N>, usize)> {
+        let stages = self
+            .stages
+            .first_chunk_mut::<K>()
+            .expect("no method has more than MAX_STAGES stages");
+        trial_step(
+            tab,
+            self.system,
+            self.t,
+            &self.y,
+            &self.f,
+            &self.jac,
+            &self.structure,
+            &self.ft,
+            h,
+            &mut self.lu,
+            stages,
+        )
+    }
+
+    /// The interpolant of the accepted Rosenbrock step of size `h` to `y1`.
+    #[inline]
+    fn rosenbrock_dense<const K: usize>(
+        &self,
+        tab: &RosenbrockTableau<K>,
+        h: f64,
+        y1: &SVector<f64, N>,
+    ) -> DenseStep<N> {
+        let stages = self
+            .stages
+            .first_chunk::<K>()
+            .expect("no method has more than MAX_STAGES stages");
+        dense_output(tab, self.t, h, &self.y, y1, stages)
+    }
+
     fn error(&self, failure: Failure, h: f64) -> SolverError {
         let (t, y) = (self.t, self.y.iter().copied().collect());
         match failure {
@@ -202,7 +244,7 @@ where
             return Ok(None);
         }
         if !self.f_valid {
-            if self.method == Method::Rodas4 && !self.jac_valid {
+            if self.method.is_rosenbrock() && !self.jac_valid {
                 // Both are needed at the same point: one fused evaluation.
                 let (f, jac) = self.system.rhs_and_jacobian(self.t, &self.y);
                 self.f = f;
@@ -238,32 +280,25 @@ where
             if !(h > 10.0 * f64::EPSILON * self.t.abs() && h > 1e-300) {
                 return Err(self.error(failure, h));
             }
-            // The interpolant: Dopri5's now, Rodas4's (None) once accepted.
+            // The interpolant: Dopri5's now, a Rosenbrock method's (None) once accepted.
             let (y1, err, dense, f1) = match self.method {
                 Method::Dopri5 => {
                     let s = dopri5_step(self.system, self.t, &self.y, &self.f, h);
                     self.stats.rhs_evals += s.rhs_evals;
                     (s.y1, s.err, Some(s.dense), Some(s.f1))
                 }
-                Method::Rodas4 => {
+                Method::Rodas4 | Method::Rodas4p2 | Method::Rodas5p => {
                     if !self.jac_valid {
                         let jac = self.system.jacobian(self.t, &self.y);
                         self.set_jacobian(jac);
                     }
                     self.stats.lu_decompositions += 1;
-                    match trial_step(
-                        &RODAS4,
-                        self.system,
-                        self.t,
-                        &self.y,
-                        &self.f,
-                        &self.jac,
-                        &self.structure,
-                        &self.ft,
-                        h,
-                        &mut self.lu,
-                        &mut self.stages,
-                    ) {
+                    let trial = match self.method {
+                        Method::Rodas4p2 => self.rosenbrock_trial(&RODAS4P2, h),
+                        Method::Rodas5p => self.rosenbrock_trial(&RODAS5P, h),
+                        _ => self.rosenbrock_trial(&RODAS4, h),
+                    };
+                    match trial {
                         Some((y1, err, rhs_evals)) => {
                             self.stats.rhs_evals += rhs_evals;
                             (y1, err, None, None)
@@ -302,8 +337,10 @@ where
                 self.stats.steps += 1;
                 self.h = self.controller.accept(h, e);
                 let t1 = if last { self.t_end } else { self.t + h };
-                let dense = dense.unwrap_or_else(|| {
-                    dense_output(&RODAS4, self.t, h, &self.y, &y1, &self.stages)
+                let dense = dense.unwrap_or_else(|| match self.method {
+                    Method::Rodas4p2 => self.rosenbrock_dense(&RODAS4P2, h, &y1),
+                    Method::Rodas5p => self.rosenbrock_dense(&RODAS5P, h, &y1),
+                    _ => self.rosenbrock_dense(&RODAS4, h, &y1),
                 });
                 self.last = if last { dense.with_end_time(t1) } else { dense };
                 self.t = t1;

@@ -30,6 +30,25 @@ use super::*;
 type V<const N: usize> = SVector<f64, N>;
 type M<const N: usize> = SMatrix<f64, N, N>;
 
+/// The stiff methods run on every stiff problem.
+const ROSENBROCK: [Method; 3] = [Method::Rodas4, Method::Rodas4p2, Method::Rodas5p];
+
+/// Correct digits a method may fall short of the Rodas4 requirement at the
+/// same rtol. Rodas5P controls a 4th-order embedded error and so takes
+/// larger steps at a given rtol: its global error lands near rtol instead
+/// of an order below (measured scd at rtol 1e-6/1e-8/1e-10: Robertson
+/// 6.7/8.6/10.5, HIRES 6.7/9.1/11.1, Van der Pol 6.2/7.9/9.9), with 40–80%
+/// fewer steps. Rodas4P2 has Rodas4's orders but takes fewer steps on HIRES
+/// and Van der Pol (Robertson 7.5/9.5/11.5, HIRES 6.1/8.6/10.9, Van der Pol
+/// 6.4/8.4/10.4). Matched accuracy means a tighter rtol for either.
+fn digit_slack(method: Method) -> f64 {
+    match method {
+        Method::Rodas5p => 1.0,
+        Method::Rodas4p2 => 0.5,
+        _ => 0.0,
+    }
+}
+
 /// Max relative error over the components of `y` against `reference`.
 fn max_rel_err<const N: usize>(y: &V<N>, reference: &V<N>) -> f64 {
     (0..N)
@@ -92,21 +111,18 @@ fn robertson_to_1e11_matches_the_test_set() {
     // The components span 13 orders of magnitude, so each gets an absolute
     // tolerance well below rtol times its final size (y1 ~ 2e-8, y2 ~ 8e-14).
     // Measured scd: 7.1 (rtol 1e-6, 495 steps), 9.2 (1e-8), 11.7 (1e-10).
-    for (rtol, digits) in [(1e-6, 6.5), (1e-8, 8.5), (1e-10, 11.0)] {
-        let opts = SolverOptions::new(rtol, V::<3>::new(1e-10, 1e-16, 1e-10) * rtol);
-        let (y, st) = solve(
-            Method::Rodas4,
-            &Robertson,
-            V::<3>::new(1.0, 0.0, 0.0),
-            1e11,
-            &opts,
-        );
-        let scd = -max_rel_err(&y, &reference).log10();
-        println!("Robertson rtol {rtol:e}: scd {scd:.2}, {st:?}");
-        assert!(
-            scd >= digits,
-            "rtol {rtol:e}: only {scd:.2} correct digits ({y:?})"
-        );
+    for method in ROSENBROCK {
+        for (rtol, digits) in [(1e-6, 6.5), (1e-8, 8.5), (1e-10, 11.0)] {
+            let digits = digits - digit_slack(method);
+            let opts = SolverOptions::new(rtol, V::<3>::new(1e-10, 1e-16, 1e-10) * rtol);
+            let (y, st) = solve(method, &Robertson, V::<3>::new(1.0, 0.0, 0.0), 1e11, &opts);
+            let scd = -max_rel_err(&y, &reference).log10();
+            println!("{method} Robertson rtol {rtol:e}: scd {scd:.2}, {st:?}");
+            assert!(
+                scd >= digits,
+                "{method} rtol {rtol:e}: only {scd:.2} correct digits ({y:?})"
+            );
+        }
     }
 }
 
@@ -179,12 +195,18 @@ fn hires_at_321_8122_matches_the_test_set() {
     // The test set runs HIRES with atol = 1e-4 rtol; the solution is ~1e-3,
     // so digits follow rtol up to the error growth of the transient.
     // Measured scd: 7.0 (rtol 1e-6, 366 steps), 10.0 (1e-8), 11.9 (1e-10).
-    for (rtol, digits) in [(1e-6, 6.5), (1e-8, 9.0), (1e-10, 11.0)] {
-        let opts = SolverOptions::uniform(rtol, 1e-4 * rtol);
-        let (y, st) = solve(Method::Rodas4, &Hires, y0, 321.8122, &opts);
-        let scd = -max_rel_err(&y, &reference).log10();
-        println!("HIRES rtol {rtol:e}: scd {scd:.2}, {st:?}");
-        assert!(scd >= digits, "rtol {rtol:e}: only {scd:.2} correct digits");
+    for method in ROSENBROCK {
+        for (rtol, digits) in [(1e-6, 6.5), (1e-8, 9.0), (1e-10, 11.0)] {
+            let digits = digits - digit_slack(method);
+            let opts = SolverOptions::uniform(rtol, 1e-4 * rtol);
+            let (y, st) = solve(method, &Hires, y0, 321.8122, &opts);
+            let scd = -max_rel_err(&y, &reference).log10();
+            println!("{method} HIRES rtol {rtol:e}: scd {scd:.2}, {st:?}");
+            assert!(
+                scd >= digits,
+                "{method} rtol {rtol:e}: only {scd:.2} correct digits"
+            );
+        }
     }
 }
 
@@ -213,18 +235,18 @@ fn van_der_pol_eps_1e_6_at_t_2_matches_the_test_set() {
     // Reference at t = 2 from vdpol.f (`solut`), y(0) = (2, 0).
     let reference = V::<2>::new(0.1706167732170483e1, -0.8928097010247975e0);
     // Measured scd: 6.6 (rtol 1e-6, 1061 steps), 8.8 (1e-8), 10.4 (1e-10).
-    for (rtol, digits) in [(1e-6, 6.0), (1e-8, 8.0), (1e-10, 9.5)] {
-        let opts = SolverOptions::uniform(rtol, rtol);
-        let (y, st) = solve(
-            Method::Rodas4,
-            &VanDerPol,
-            V::<2>::new(2.0, 0.0),
-            2.0,
-            &opts,
-        );
-        let scd = -max_rel_err(&y, &reference).log10();
-        println!("VdP rtol {rtol:e}: scd {scd:.2}, {st:?}");
-        assert!(scd >= digits, "rtol {rtol:e}: only {scd:.2} correct digits");
+    for method in ROSENBROCK {
+        for (rtol, digits) in [(1e-6, 6.0), (1e-8, 8.0), (1e-10, 9.5)] {
+            let digits = digits - digit_slack(method);
+            let opts = SolverOptions::uniform(rtol, rtol);
+            let (y, st) = solve(method, &VanDerPol, V::<2>::new(2.0, 0.0), 2.0, &opts);
+            let scd = -max_rel_err(&y, &reference).log10();
+            println!("{method} VdP rtol {rtol:e}: scd {scd:.2}, {st:?}");
+            assert!(
+                scd >= digits,
+                "{method} rtol {rtol:e}: only {scd:.2} correct digits"
+            );
+        }
     }
 }
 
@@ -250,19 +272,13 @@ impl OdeSystem<1> for ProtheroRobinson {
 #[test]
 fn prothero_robinson_lambda_1e7_takes_few_steps() {
     let opts = SolverOptions::uniform(1e-6, 1e-9);
-    let (y, st) = solve(
-        Method::Rodas4,
-        &ProtheroRobinson,
-        V::<1>::new(1.0),
-        5.0,
-        &opts,
-    );
-    println!(
-        "Prothero-Robinson: error {:.2e}, {st:?}",
-        (y[0] - 5f64.cos()).abs()
-    );
-    assert!((y[0] - 5f64.cos()).abs() < 1e-6);
-    assert!(st.steps < 200, "{st:?}");
+    for method in ROSENBROCK {
+        let (y, st) = solve(method, &ProtheroRobinson, V::<1>::new(1.0), 5.0, &opts);
+        let e = (y[0] - 5f64.cos()).abs();
+        println!("{method} Prothero-Robinson: error {e:.2e}, {st:?}");
+        assert!(e < 1e-6, "{method}: {e:e}");
+        assert!(st.steps < 200, "{method}: {st:?}");
+    }
 }
 
 // --- Arenstorf orbit (non-stiff, for DOPRI5) --------------------------------

@@ -1,4 +1,4 @@
-//! Coefficient tables of the two integration methods.
+//! Coefficient tables of the integration methods.
 //!
 //! Only published numbers live here; the step formulas that use them are in
 //! `rosenbrock.rs` and `dopri5.rs`. Every table is checked against its order
@@ -33,9 +33,10 @@ pub struct RosenbrockTableau<const S: usize> {
     /// Weights of the embedded error estimate (difference between the
     /// solution and the embedded solution), in the transformed variables.
     pub e: [f64; S],
-    /// Dense output: y(θ) = (1−θ) y0 + θ (y1 + (1−θ)(q2 + θ q3)) with
-    /// q2 = Σ dense[0][i] u_i and q3 = Σ dense[1][i] u_i.
-    pub dense: [[f64; S]; 2],
+    /// Dense output: y(θ) = (1−θ) y0 + θ (y1 + (1−θ)(q1 + θ (q2 + θ q3)))
+    /// with q_k = Σ_i dense[k−1][i] u_i, a polynomial of degree ≤ 4 in θ
+    /// (q3 = 0 for Rodas4, whose interpolant is cubic).
+    pub dense: [[f64; S]; 3],
     /// Classical order p of the solution.
     pub order: u32,
     /// Order of the embedded solution (error estimate ~ h^(embedded_order+1)).
@@ -117,9 +118,299 @@ pub const RODAS4: RosenbrockTableau<6> = {
                 -6.594_389_125_716_872,
                 0.0,
             ],
+            [0.0; 6],
         ],
         order: 4,
         embedded_order: 3,
+    }
+};
+
+/// Rodas4P2: 6 stages, order 4 with embedded order 3, L-stable and stiffly
+/// accurate like Rodas4 (same cost per step), with coefficients chosen to
+/// reduce the order reduction on stiff (Prothero-Robinson type) problems and
+/// a third-order dense output.
+///
+/// Source: G. Steinebach, *Improvement of Rosenbrock-Wanner method RODASP*,
+/// in: Progress in Differential-Algebraic Equations II, Springer 2020,
+/// pp. 165–184; coefficients (15 digits, transformed form, `rodas.f` sign
+/// convention) as published in `Rodas4P2Tableau` of OrdinaryDiffEq.jl
+/// (`rosenbrock_tableaus.jl`). Nodes and γ_i of stages 5–6 are 1 and 0.
+// The published digits are kept, even beyond f64 precision.
+#[allow(clippy::excessive_precision)]
+pub const RODAS4P2: RosenbrockTableau<6> = {
+    const A51: f64 = 7.089_566_927_282_776;
+    const A52: f64 = 4.573_591_406_461_604;
+    const A53: f64 = -8.423_496_976_860_259;
+    const A54: f64 = -0.959_280_113_459_775;
+    RosenbrockTableau {
+        gamma: 0.25,
+        a: [
+            [0.0; 6],
+            [3.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [
+                0.906_377_755_268_814,
+                -0.189_707_390_391_685,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ],
+            [
+                3.758_617_027_739_064,
+                1.161_741_776_019_525,
+                -0.849_258_085_312_803,
+                0.0,
+                0.0,
+                0.0,
+            ],
+            [A51, A52, A53, A54, 0.0, 0.0],
+            [A51, A52, A53, A54, 1.0, 0.0],
+        ],
+        c: [
+            [0.0; 6],
+            [-12.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [
+                -6.354_581_592_719_008,
+                0.338_972_550_544_623,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ],
+            [
+                -8.575_016_317_114_033,
+                -7.606_483_992_117_508,
+                12.224_997_650_124_82,
+                0.0,
+                0.0,
+                0.0,
+            ],
+            [
+                -5.888_975_457_523_102,
+                -8.157_396_617_841_821,
+                24.805_546_872_612_922,
+                12.790_401_512_796_979,
+                0.0,
+                0.0,
+            ],
+            [
+                -4.408_651_676_063_871,
+                -6.692_003_137_674_639,
+                24.625_568_527_593_117,
+                16.627_521_966_636_085,
+                -5.714_285_714_285_718,
+                0.0,
+            ],
+        ],
+        nodes: [
+            0.0,
+            0.75,
+            0.321_448_134_013_046,
+            0.519_745_732_277_726,
+            1.0,
+            1.0,
+        ],
+        gamma_sum: [
+            0.25,
+            -0.5,
+            -0.189_532_918_363_016,
+            0.085_612_108_792_769,
+            0.0,
+            0.0,
+        ],
+        m: [A51, A52, A53, A54, 1.0, 1.0],
+        e: [0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        dense: [
+            [
+                -5.323_528_268_423_303,
+                -10.042_123_754_867_493,
+                17.175_254_928_256_965,
+                -5.079_931_171_878_093,
+                -0.016_185_991_706_112,
+                0.0,
+            ],
+            [
+                6.984_505_741_529_879,
+                6.914_061_169_603_662,
+                -0.849_178_943_070_653,
+                18.104_410_789_349_338,
+                -3.516_963_011_559_032,
+                0.0,
+            ],
+            [0.0; 6],
+        ],
+        order: 4,
+        embedded_order: 3,
+    }
+};
+
+/// Rodas5P: 8 stages, order 5 with embedded order 4, L-stable and stiffly
+/// accurate (stages 7 and 8 are evaluated at the previous stage's solution,
+/// y1 = the eighth stage's argument + u_8, and the error estimate is u_8),
+/// with a fourth-order continuous extension of degree 4 in θ.
+///
+/// Source: G. Steinebach, *Construction of Rosenbrock–Wanner method Rodas5P
+/// and numerical benchmarks within the Julia Differential Equations
+/// package*, BIT Numer. Math. 63, 27 (2023),
+/// <https://doi.org/10.1007/s10543-023-00967-x>; the coefficients (in the
+/// transformed form of Hairer & Wanner used here, with the same sign
+/// convention as Hairer's `rodas.f`) are those published with it in
+/// `Rodas5PTableau` of OrdinaryDiffEq.jl (`rosenbrock_tableaus.jl`, names
+/// a_ij, C_ij, c_i, d_i, h_2j..h_4j there). Nodes and γ_i of stages 6–8 are
+/// 1 and 0. Checked against the order conditions below.
+// The published digits are kept, even beyond f64 precision.
+#[allow(clippy::excessive_precision)]
+pub const RODAS5P: RosenbrockTableau<8> = {
+    const A21: f64 = 3.0;
+    const A31: f64 = 2.849_394_379_747_939;
+    const A32: f64 = 0.458_422_422_044_639_23;
+    const A41: f64 = -6.954_028_509_809_101;
+    const A42: f64 = 2.489_845_061_869_568;
+    const A43: f64 = -10.358_996_098_473_584;
+    const A51: f64 = 2.802_998_627_562_896_4;
+    const A52: f64 = 0.507_246_473_622_820_6;
+    const A53: f64 = -0.398_831_254_177_052_4;
+    const A54: f64 = -0.047_211_872_304_046_41;
+    const A61: f64 = -7.502_846_399_306_121;
+    const A62: f64 = 2.561_846_144_803_919;
+    const A63: f64 = -11.627_539_656_261_098;
+    const A64: f64 = -0.182_687_676_599_422_56;
+    const A65: f64 = 0.030_198_172_008_377_946;
+    const A6: [f64; 8] = [A61, A62, A63, A64, A65, 0.0, 0.0, 0.0];
+    const A7: [f64; 8] = [A61, A62, A63, A64, A65, 1.0, 0.0, 0.0];
+    const A8: [f64; 8] = [A61, A62, A63, A64, A65, 1.0, 1.0, 0.0];
+    RosenbrockTableau {
+        gamma: 0.211_937_563_194_290_14,
+        a: [
+            [0.0; 8],
+            [A21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [A31, A32, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [A41, A42, A43, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [A51, A52, A53, A54, 0.0, 0.0, 0.0, 0.0],
+            A6,
+            A7,
+            A8,
+        ],
+        c: [
+            [0.0; 8],
+            [-14.155_112_264_123_755, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [
+                -17.972_960_358_859_52,
+                -2.859_693_295_451_294,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ],
+            [
+                147.121_502_757_117_16,
+                -1.412_214_027_182_13,
+                71.689_402_513_023_58,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ],
+            [
+                165.435_170_248_716_76,
+                -0.459_282_345_649_112_6,
+                42.909_383_369_586_03,
+                -5.961_986_721_573_306,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ],
+            [
+                24.854_864_614_690_072,
+                -3.000_922_700_283_218_6,
+                47.493_111_002_076_8,
+                5.581_419_782_155_812_5,
+                -0.661_069_182_524_947_1,
+                0.0,
+                0.0,
+                0.0,
+            ],
+            [
+                30.912_732_140_285_99,
+                -3.120_824_334_993_797_4,
+                77.799_546_460_708_92,
+                34.286_460_282_947_83,
+                -19.097_331_116_725_623,
+                -28.087_943_162_872_662,
+                0.0,
+                0.0,
+            ],
+            [
+                37.802_771_233_905_63,
+                -3.257_196_902_907_227_6,
+                112.269_188_494_963_27,
+                66.934_723_124_404_7,
+                -40.066_189_370_910_02,
+                -54.667_802_628_779_68,
+                -9.488_616_523_096_27,
+                0.0,
+            ],
+        ],
+        nodes: [
+            0.0,
+            0.635_812_689_582_870_4,
+            0.409_579_839_339_753_5,
+            0.976_930_672_506_071_6,
+            0.428_840_360_955_866_4,
+            1.0,
+            1.0,
+            1.0,
+        ],
+        gamma_sum: [
+            0.211_937_563_194_290_14,
+            -0.423_875_126_388_580_27,
+            -0.338_462_712_623_592_4,
+            1.804_645_287_288_273_4,
+            2.325_825_639_765_069,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        m: [A61, A62, A63, A64, A65, 1.0, 1.0, 1.0],
+        e: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        dense: [
+            [
+                25.948_786_856_663_858,
+                -2.557_972_484_584_623_5,
+                10.433_815_404_888_879,
+                -2.367_925_102_268_520_4,
+                0.524_948_541_321_073,
+                1.124_108_831_045_040_4,
+                0.427_287_619_443_187_4,
+                -0.172_022_210_701_554_93,
+            ],
+            [
+                -9.915_688_506_951_71,
+                -0.968_994_459_411_515_4,
+                3.043_803_724_297_845_3,
+                -24.495_224_566_215_796,
+                20.176_138_334_709_044,
+                15.980_663_614_246_51,
+                -6.789_040_303_419_874,
+                -6.710_236_069_923_372,
+            ],
+            [
+                11.419_903_575_922_262,
+                2.887_964_514_613_699_4,
+                72.921_379_959_960_29,
+                80.125_118_346_226_43,
+                -52.072_871_366_152_654,
+                -59.789_936_252_667_29,
+                -0.155_826_842_827_519_13,
+                4.883_087_185_713_722,
+            ],
+        ],
+        order: 5,
+        embedded_order: 4,
     }
 };
 
@@ -323,6 +614,226 @@ mod tests {
                 .solve(&V6::repeat(1.0))
                 .unwrap();
             assert!((1.0 + z * b.dot(&x)).abs() <= 1.0 + 1e-12);
+        }
+    }
+
+    /// [`untransform`] for any number of stages.
+    fn untransform_n<const S: usize>(
+        t: &RosenbrockTableau<S>,
+        weights: &[f64; S],
+    ) -> (SMatrix<f64, S, S>, SMatrix<f64, S, S>, SVector<f64, S>) {
+        let a = SMatrix::<f64, S, S>::from_fn(|i, j| t.a[i][j]);
+        let c = SMatrix::<f64, S, S>::from_fn(|i, j| t.c[i][j]);
+        let gamma = (SMatrix::<f64, S, S>::identity() / t.gamma - c)
+            .try_inverse()
+            .expect("Γ is triangular, invertible");
+        let b = (SVector::<f64, S>::from_column_slice(weights).transpose() * gamma).transpose();
+        (a * gamma, gamma, b)
+    }
+
+    /// A rooted tree as the indices of its subtrees (in the list built by
+    /// [`trees`]), with its order |t| and density γ(t).
+    struct Tree {
+        children: Vec<usize>,
+        order: usize,
+        density: f64,
+    }
+
+    /// All rooted trees with at most `max` vertices, ordered by order (1, 1,
+    /// 2, 4, 9, 20 trees of orders 1..6): a tree of order n is a root with a
+    /// multiset of smaller trees whose orders sum to n − 1.
+    fn trees(max: usize) -> Vec<Tree> {
+        fn multisets(
+            ts: &[Tree],
+            from: usize,
+            left: usize,
+            cur: &mut Vec<usize>,
+            out: &mut Vec<Vec<usize>>,
+        ) {
+            if left == 0 {
+                out.push(cur.clone());
+            }
+            for k in from..ts.len() {
+                if ts[k].order <= left {
+                    cur.push(k);
+                    multisets(ts, k, left - ts[k].order, cur, out);
+                    cur.pop();
+                }
+            }
+        }
+        let mut ts = vec![Tree {
+            children: vec![],
+            order: 1,
+            density: 1.0,
+        }];
+        for n in 2..=max {
+            let mut sets = Vec::new();
+            multisets(&ts, 0, n - 1, &mut Vec::new(), &mut sets);
+            for children in sets {
+                let density = n as f64 * children.iter().map(|&k| ts[k].density).product::<f64>();
+                ts.push(Tree {
+                    children,
+                    order: n,
+                    density,
+                });
+            }
+        }
+        ts
+    }
+
+    /// Residuals Σ_i b_i Ψ_i(t) − θ^|t| / γ(t) of the order conditions of a
+    /// Rosenbrock method with exact Jacobian for all trees t in `ts`
+    /// (θ = 1 for the solution, θ ∈ (0, 1) for a dense output with weights
+    /// b(θ)). The B-series of the stages k_i = h f(y0 + Σ α_ij k_j) +
+    /// h J Σ γ_ij k_j gives Ψ_i(•) = 1, Ψ_i([t1]) = Σ_j (α_ij + γ_ij) Ψ_j(t1)
+    /// (the Jacobian term only reaches trees whose root has one child) and
+    /// Ψ_i([t1, …, tm]) = Π_k Σ_j α_ij Ψ_j(t_k) for m ≥ 2 (Hairer & Wanner
+    /// II, sec. IV.7, Table 7.1 lists these conditions up to order 4).
+    fn tree_residuals<const S: usize>(
+        ts: &[Tree],
+        alpha: &SMatrix<f64, S, S>,
+        gamma: &SMatrix<f64, S, S>,
+        b: &SVector<f64, S>,
+        theta: f64,
+    ) -> Vec<f64> {
+        let beta = alpha + gamma;
+        let mut psi: Vec<SVector<f64, S>> = Vec::new();
+        for t in ts {
+            let p = match t.children.as_slice() {
+                [] => SVector::repeat(1.0),
+                [c] => beta * psi[*c],
+                cs => cs.iter().fold(SVector::<f64, S>::repeat(1.0), |acc, &c| {
+                    acc.component_mul(&(alpha * psi[c]))
+                }),
+            };
+            psi.push(p);
+        }
+        ts.iter()
+            .zip(&psi)
+            .map(|(t, p)| b.dot(p) - theta.powi(t.order as i32) / t.density)
+            .collect()
+    }
+
+    /// Checks a stiffly accurate Rosenbrock table: row sums against nodes and
+    /// γ_i, the solution of order `p` (all trees of order ≤ p, but not all of
+    /// order p + 1), the embedded solution of order exactly p − 1, and the
+    /// dense output of order `p_dense` at several θ.
+    fn check_rosenbrock<const S: usize>(t: &RosenbrockTableau<S>, p: usize, p_dense: usize) {
+        let ts = trees(p + 1);
+        let upto = |q: usize| ts.iter().take_while(|tr| tr.order <= q).count();
+        let (alpha, gamma, b) = untransform_n(t, &t.m);
+        for i in 0..S {
+            let ai: f64 = alpha.row(i).sum();
+            let gi: f64 = gamma.row(i).sum();
+            assert!(close(ai, t.nodes[i], 1e-14), "alpha row {i}: {ai}");
+            assert!(close(gi, t.gamma_sum[i], 1e-13), "gamma row {i}: {gi}");
+        }
+        let res = tree_residuals(&ts, &alpha, &gamma, &b, 1.0);
+        for (k, r) in res.iter().take(upto(p)).enumerate() {
+            assert!(
+                r.abs() < 1e-13,
+                "order condition of tree {k}: residual {r:e}"
+            );
+        }
+        assert!(
+            res[upto(p)..].iter().any(|r| r.abs() > 1e-6),
+            "order > {p}?"
+        );
+        let mhat: [f64; S] = std::array::from_fn(|i| t.m[i] - t.e[i]);
+        let (_, _, bhat) = untransform_n(t, &mhat);
+        let res = tree_residuals(&ts, &alpha, &gamma, &bhat, 1.0);
+        for (k, r) in res.iter().take(upto(p - 1)).enumerate() {
+            assert!(r.abs() < 1e-13, "embedded, tree {k}: residual {r:e}");
+        }
+        assert!(res[upto(p - 1)..upto(p)].iter().any(|r| r.abs() > 1e-6));
+        // Dense output in the transformed variables: y(θ) − y0 =
+        // Σ_i [θ m_i + θ (1−θ)(d1_i + θ d2_i + θ² d3_i)] u_i.
+        for theta in [0.1, 0.3, 0.5, 0.7, 0.9] {
+            let w: [f64; S] = std::array::from_fn(|i| {
+                let d = &t.dense;
+                theta * t.m[i]
+                    + theta * (1.0 - theta) * (d[0][i] + theta * (d[1][i] + theta * d[2][i]))
+            });
+            let (_, _, bt) = untransform_n(t, &w);
+            let res = tree_residuals(&ts, &alpha, &gamma, &bt, theta);
+            for (k, r) in res.iter().take(upto(p_dense)).enumerate() {
+                assert!(
+                    r.abs() < 1e-12,
+                    "dense θ = {theta}, tree {k}: residual {r:e}"
+                );
+            }
+        }
+    }
+
+    /// R(z) = 1 + z bᵀ (I − z B)^(-1) 1 with B = α + Γ.
+    fn stability_function<const S: usize>(t: &RosenbrockTableau<S>, z: f64) -> f64 {
+        let (alpha, gamma, b) = untransform_n(t, &t.m);
+        let lhs = SMatrix::<f64, S, S>::identity() - (alpha + gamma) * z;
+        // B is lower triangular.
+        let x = lhs
+            .solve_lower_triangular(&SVector::repeat(1.0))
+            .expect("diagonal 1 − γz ≠ 0 for z ≤ 0");
+        1.0 + z * b.dot(&x)
+    }
+
+    #[test]
+    fn rooted_trees_are_counted_right() {
+        let ts = trees(6);
+        let per_order: Vec<usize> = (1..=6)
+            .map(|n| ts.iter().filter(|t| t.order == n).count())
+            .collect();
+        assert_eq!(per_order, [1, 1, 2, 4, 9, 20]);
+        // The tall tree of order 4 has density 4! = 24, the bushy one 4.
+        let d4: Vec<f64> = ts
+            .iter()
+            .filter(|t| t.order == 4)
+            .map(|t| t.density)
+            .collect();
+        assert!(d4.contains(&24.0) && d4.contains(&4.0));
+    }
+
+    #[test]
+    fn rodas4_order_conditions_by_trees() {
+        // Same conditions as above, from the generic tree enumeration; the
+        // dense output is of order 3.
+        check_rosenbrock(&RODAS4, 4, 3);
+    }
+
+    #[test]
+    fn rodas4p2_order_conditions_by_trees() {
+        check_rosenbrock(&RODAS4P2, 4, 3);
+    }
+
+    #[test]
+    fn rodas4p2_is_l_stable() {
+        for z in [-1e6, -1e9, -1e12] {
+            let r = stability_function(&RODAS4P2, z);
+            assert!(r.abs() < 20.0 / z.abs(), "R({z:e}) = {r:e}");
+        }
+        for k in 0..400 {
+            let z = -(k as f64) * 0.25;
+            let r = stability_function(&RODAS4P2, z);
+            assert!(r.abs() <= 1.0 + 1e-12, "R({z}) = {r}");
+        }
+    }
+
+    #[test]
+    fn rodas5p_order_conditions_by_trees() {
+        // Order 5 (17 trees), embedded order 4, dense output of order 4.
+        check_rosenbrock(&RODAS5P, 5, 4);
+    }
+
+    #[test]
+    fn rodas5p_is_l_stable_at_infinity() {
+        // R(z) = O(1/z) (R(-1e6) ≈ -1.3e-5), so R(∞) = 0.
+        for z in [-1e6, -1e9, -1e12] {
+            let r = stability_function(&RODAS5P, z);
+            assert!(r.abs() < 20.0 / z.abs(), "R({z:e}) = {r:e}");
+        }
+        for k in 0..400 {
+            let z = -(k as f64) * 0.25;
+            let r = stability_function(&RODAS5P, z);
+            assert!(r.abs() <= 1.0 + 1e-12, "R({z}) = {r}");
         }
     }
 

@@ -74,6 +74,20 @@ impl OdeSystem<3> for Analytic {
     }
 }
 
+/// One Rosenbrock step of `Analytic` with the exact Jacobian and f_t.
+fn rosenbrock_fixed<const S: usize>(
+    tab: &tableau::RosenbrockTableau<S>,
+    sys: &Analytic,
+    t: f64,
+    y: &V<3>,
+    f: &V<3>,
+    h: f64,
+) -> (V<3>, DenseStep<3>) {
+    let (jac, ft) = (sys.jacobian(t, y), sys.time_derivative(t, y));
+    let s = rosenbrock_step(tab, sys, t, y, f, &jac, &ft, h).expect("W is regular");
+    (s.y1, s.dense)
+}
+
 /// Fixed-step integration over [0, 2] with n steps: (max error at step
 /// ends, max error of the interpolant at 4 interior points per step).
 fn fixed_step_errors(method: Method, n: usize) -> (f64, f64) {
@@ -85,19 +99,9 @@ fn fixed_step_errors(method: Method, n: usize) -> (f64, f64) {
     for k in 0..n {
         let t = k as f64 * h;
         let (y1, dense) = match method {
-            Method::Rodas4 => {
-                let s = rodas4_step(
-                    &sys,
-                    t,
-                    &y,
-                    &f,
-                    &sys.jacobian(t, &y),
-                    &sys.time_derivative(t, &y),
-                    h,
-                )
-                .expect("W is regular");
-                (s.y1, s.dense)
-            }
+            Method::Rodas4 => rosenbrock_fixed(&tableau::RODAS4, &sys, t, &y, &f, h),
+            Method::Rodas4p2 => rosenbrock_fixed(&tableau::RODAS4P2, &sys, t, &y, &f, h),
+            Method::Rodas5p => rosenbrock_fixed(&tableau::RODAS5P, &sys, t, &y, &f, h),
             Method::Dopri5 => {
                 let s = dopri5_step(&sys, t, &y, &f, h);
                 (s.y1, s.dense)
@@ -145,6 +149,17 @@ fn rodas4_converges_with_order_4() {
 }
 
 #[test]
+fn rodas4p2_converges_with_order_4() {
+    check_orders(Method::Rodas4p2, &[40, 80, 160, 320, 640], 4.0, 4.0);
+}
+
+#[test]
+fn rodas5p_converges_with_order_5() {
+    // Dense output of order 4: local O(h^5), global error O(h^5).
+    check_orders(Method::Rodas5p, &[20, 40, 80, 160], 5.0, 5.0);
+}
+
+#[test]
 fn dopri5_converges_with_order_5() {
     // Dense output of order 4: local O(h^5), global error O(h^5).
     check_orders(Method::Dopri5, &[20, 40, 80, 160], 5.0, 5.0);
@@ -155,7 +170,12 @@ fn dense_output_matches_step_end_points() {
     let sys = Analytic;
     let y0 = Analytic::exact(0.0);
     let opts = SolverOptions::uniform(1e-6, 1e-8);
-    for method in [Method::Rodas4, Method::Dopri5] {
+    for method in [
+        Method::Rodas4,
+        Method::Rodas4p2,
+        Method::Rodas5p,
+        Method::Dopri5,
+    ] {
         let (r, steps) = run(method, &sys, y0, 2.0, &opts);
         r.unwrap();
         let mut prev = y0;
@@ -189,7 +209,12 @@ fn dense_output_matches_step_end_points() {
 #[test]
 fn adaptive_error_decreases_with_rtol() {
     let sys = Analytic;
-    for method in [Method::Rodas4, Method::Dopri5] {
+    for method in [
+        Method::Rodas4,
+        Method::Rodas4p2,
+        Method::Rodas5p,
+        Method::Dopri5,
+    ] {
         let mut errs = Vec::new();
         let mut nsteps = Vec::new();
         for rtol in [1e-3, 1e-5, 1e-7, 1e-9] {
