@@ -49,27 +49,11 @@ pub fn full_factorial(level_counts: &[usize]) -> Result<Design, DesignError> {
             max: super::matrix::MAX_LEVELS,
         });
     }
-    let k = level_counts.len();
-    let mut levels = Vec::with_capacity(runs * k);
-    // Cells in the design's own two-byte form (counts checked above).
-    let counts: Vec<u16> = level_counts.iter().map(|&l| l as u16).collect();
-    let mut current = vec![1u16; k];
-    for _ in 0..runs {
-        levels.extend_from_slice(&current);
-        // Odometer increment, last digit fastest.
-        for j in (0..k).rev() {
-            if current[j] < counts[j] {
-                current[j] += 1;
-                break;
-            }
-            current[j] = 1;
-        }
-    }
     let dims: Vec<String> = level_counts.iter().map(usize::to_string).collect();
-    Ok(Design::from_trusted_parts(
+    Ok(Design::full_factorial_unchecked(
         format!("full factorial {}", dims.join("x")),
-        levels,
         level_counts.to_vec(),
+        runs,
     ))
 }
 
@@ -111,6 +95,15 @@ mod tests {
             full_factorial(&[10; 8]),
             Err(DesignError::TooManyRuns { .. })
         ));
+        // Computed cells equal the same design stored row by row.
+        let d = full_factorial(&[2, 3, 2]).unwrap();
+        let stored = Design::from_rows(d.name(), &d.to_rows(), d.level_counts().to_vec()).unwrap();
+        assert_eq!(d, stored);
+        assert_eq!(d.column(1).unwrap(), [1, 1, 2, 2, 3, 3, 1, 1, 2, 2, 3, 3]);
+        assert_eq!(
+            (d.level(11, 2), d.level(12, 0), d.run(12)),
+            (Some(2), None, None)
+        );
         assert!(matches!(
             full_factorial(&[usize::MAX, 2]),
             Err(DesignError::TooManyRuns { .. })

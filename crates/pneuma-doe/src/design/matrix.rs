@@ -20,16 +20,39 @@ pub const MAX_LEVELS: usize = u16::MAX as usize;
 
 /// A `runs x factors` matrix of 1-based level indices plus the number of
 /// levels of each column.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Eq, Serialize, Deserialize)]
 pub struct Design {
     /// A label, e.g. `"L9"` or `"full factorial 3x3"`.
     name: String,
-    /// Row-major levels, `n_runs * n_factors` cells, each in
-    /// `1..=level_counts[j]`; two bytes a cell keeps a 6,561-run grid of 8
-    /// factors at 105 kB.
-    levels: Vec<u16>,
+    cells: Cells,
     /// Number of levels of each column.
     level_counts: Vec<usize>,
+}
+
+/// How a design's cells are held.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+enum Cells {
+    /// Row-major levels, `n_runs * n_factors` cells, each in
+    /// `1..=level_counts[j]`, two bytes a cell.
+    Stored(Vec<u16>),
+    /// Every combination of the levels in odometer order (last column
+    /// fastest): a cell is a digit of the run index, so nothing is stored
+    /// however large the grid.
+    FullFactorial { runs: usize },
+}
+
+/// Two designs are equal when their names, level counts and cells are,
+/// however the cells are held.
+impl PartialEq for Design {
+    fn eq(&self, other: &Self) -> bool {
+        self.name == other.name
+            && self.level_counts == other.level_counts
+            && match (&self.cells, &other.cells) {
+                (Cells::Stored(a), Cells::Stored(b)) => a == b,
+                (Cells::FullFactorial { runs: a }, Cells::FullFactorial { runs: b }) => a == b,
+                _ => self.n_runs() == other.n_runs() && self.runs().eq(other.runs()),
+            }
+    }
 }
 
 impl Design {
@@ -87,7 +110,7 @@ impl Design {
         }
         Ok(Design {
             name: name.into(),
-            levels,
+            cells: Cells::Stored(levels),
             level_counts,
         })
     }
@@ -129,7 +152,7 @@ impl Design {
         debug_assert!(level_counts.iter().all(|&c| c <= MAX_LEVELS));
         Design {
             name: name.into(),
-            levels,
+            cells: Cells::Stored(levels),
             level_counts,
         }
     }
@@ -139,9 +162,38 @@ impl Design {
         &self.name
     }
 
+    /// The full factorial of `level_counts` (validated by the caller: no
+    /// zero count, none above [`MAX_LEVELS`], `runs` their product).
+    pub(super) fn full_factorial_unchecked(
+        name: impl Into<String>,
+        level_counts: Vec<usize>,
+        runs: usize,
+    ) -> Design {
+        debug_assert_eq!(runs, level_counts.iter().product::<usize>());
+        Design {
+            name: name.into(),
+            cells: Cells::FullFactorial { runs },
+            level_counts,
+        }
+    }
+
     /// Number of runs (rows).
     pub fn n_runs(&self) -> usize {
-        self.levels.len() / self.level_counts.len()
+        match &self.cells {
+            Cells::Stored(v) => v.len() / self.level_counts.len(),
+            Cells::FullFactorial { runs } => *runs,
+        }
+    }
+
+    /// The level of run `i`, column `j`, both in range.
+    fn cell(&self, i: usize, j: usize) -> usize {
+        match &self.cells {
+            Cells::Stored(v) => usize::from(v[i * self.level_counts.len() + j]),
+            Cells::FullFactorial { .. } => {
+                let stride: usize = self.level_counts[j + 1..].iter().product();
+                (i / stride) % self.level_counts[j] + 1
+            }
+        }
     }
 
     /// Number of factors (columns).
@@ -156,17 +208,12 @@ impl Design {
 
     /// The levels of run `i` (0-based), one per column, or `None` if out of range.
     pub fn run(&self, i: usize) -> Option<Vec<usize>> {
-        let k = self.n_factors();
-        self.levels
-            .get(i * k..(i + 1) * k)
-            .map(|r| r.iter().map(|&l| usize::from(l)).collect())
+        (i < self.n_runs()).then(|| (0..self.n_factors()).map(|j| self.cell(i, j)).collect())
     }
 
     /// Iterates over the runs in order.
     pub fn runs(&self) -> impl Iterator<Item = Vec<usize>> + '_ {
-        self.levels
-            .chunks(self.n_factors())
-            .map(|r| r.iter().map(|&l| usize::from(l)).collect())
+        (0..self.n_runs()).filter_map(|i| self.run(i))
     }
 
     /// The level of column `j` (0-based) in every run, or `None` if `j` is
@@ -178,18 +225,17 @@ impl Design {
     /// The level of column `j` (0-based) in each run in turn, without a
     /// copy; empty if `j` is out of range.
     pub fn column_levels(&self, j: usize) -> impl Iterator<Item = usize> + '_ {
-        let k = self.n_factors();
-        let cells = if j < k { &self.levels[j..] } else { &[] };
-        cells.iter().step_by(k.max(1)).map(|&l| usize::from(l))
+        let n = if j < self.n_factors() {
+            self.n_runs()
+        } else {
+            0
+        };
+        (0..n).map(move |i| self.cell(i, j))
     }
 
     /// The level of run `i`, column `j` (both 0-based).
     pub fn level(&self, i: usize, j: usize) -> Option<usize> {
-        let k = self.n_factors();
-        (j < k)
-            .then(|| self.levels.get(i * k + j))
-            .flatten()
-            .map(|&l| usize::from(l))
+        (i < self.n_runs() && j < self.n_factors()).then(|| self.cell(i, j))
     }
 
     /// The rows as owned vectors.
