@@ -5,7 +5,7 @@ use crate::metrics::{MetricSpec, Metrics, MetricsTracker};
 use crate::model::{self, idx, split_reference, PneumaticModel, N_LAG, N_STATIC};
 use crate::ode::{integrate, DenseStep, SolverError, SolverOptions, Stats};
 use crate::params::Params;
-use nalgebra::{Const, DimMin};
+use nalgebra::{Const, DimMin, SVector};
 use serde::Serialize;
 use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
@@ -129,9 +129,9 @@ where
         .with_max_steps(sim.max_steps);
     let started = Instant::now();
     let budget = (sim.max_wall_time > 0.0).then(|| Duration::from_secs_f64(sim.max_wall_time));
-    // Metrics on the fly; whole steps are kept only to sample a trajectory.
+    // Metrics and the sampled trajectory on the fly: no step is stored.
     let mut tracker = MetricsTracker::<N>::default();
-    let mut steps: Vec<DenseStep<N>> = Vec::new();
+    let mut sampler = dt.map(|dt| Sampler::new(dt, sim.t_end));
     let mut out_of_time = None;
     let stats = integrate(
         sim.method,
@@ -142,8 +142,8 @@ where
         &options,
         |s| {
             tracker.observe(s);
-            if dt.is_some() {
-                steps.push(*s);
+            if let Some(sampler) = &mut sampler {
+                sampler.observe(&system, s);
             }
             match budget {
                 Some(b) if started.elapsed() > b => {
@@ -172,35 +172,58 @@ where
     let metrics = tracker.finish(&spec).ok_or(SolverError::InvalidInput {
         reason: "the integration produced no step".into(),
     })?;
-    let trajectory = dt.map(|dt| sample(&system, &steps, dt, sim.t_end));
+    let trajectory = sampler.map(|s| s.finish(&system));
     Ok((Run { metrics, stats }, trajectory))
 }
 
-/// Samples the dense output at k dt, k = 0, 1, ..., and at t_end.
-fn sample<const N: usize>(
-    system: &PneumaticModel<N>,
-    steps: &[DenseStep<N>],
-    dt: f64,
-    t_end: f64,
-) -> Trajectory {
-    let n = (t_end / dt * (1.0 + 1e-12)).floor() as usize;
-    let mut times: Vec<f64> = (0..=n).map(|k| (k as f64 * dt).min(t_end)).collect();
-    if times.last().is_some_and(|&t| t_end - t > 1e-9 * dt) {
-        times.push(t_end);
-    }
-    let mut tr = Trajectory::default();
-    let mut i = 0;
-    for &t in &times {
-        while i + 1 < steps.len() && steps[i].t1() < t {
-            i += 1;
+/// Samples the dense output at k dt, k = 0, 1, ..., and at t_end, as the
+/// steps arrive: a sample time is evaluated on the first step that reaches
+/// it (at a step's end, on its exact end state).
+struct Sampler<const N: usize> {
+    times: Vec<f64>,
+    next: usize,
+    last_end: Option<SVector<f64, N>>,
+    trajectory: Trajectory,
+}
+
+impl<const N: usize> Sampler<N> {
+    fn new(dt: f64, t_end: f64) -> Self {
+        let n = (t_end / dt * (1.0 + 1e-12)).floor() as usize;
+        let mut times: Vec<f64> = (0..=n).map(|k| (k as f64 * dt).min(t_end)).collect();
+        if times.last().is_some_and(|&t| t_end - t > 1e-9 * dt) {
+            times.push(t_end);
         }
-        // Step ends are exact states, not interpolated ones.
-        let y = if t >= steps[i].t1() {
-            *steps[i].y1()
-        } else {
-            steps[i].eval(t)
-        };
-        let (ra, rb) = system.axis_rates(&y);
+        Sampler {
+            times,
+            next: 0,
+            last_end: None,
+            trajectory: Trajectory::default(),
+        }
+    }
+
+    fn observe(&mut self, system: &PneumaticModel<N>, s: &DenseStep<N>) {
+        while let Some(&t) = self.times.get(self.next).filter(|&&t| t <= s.t1()) {
+            let y = if t >= s.t1() { *s.y1() } else { s.eval(t) };
+            self.record(system, t, &y);
+            self.next += 1;
+        }
+        self.last_end = Some(*s.y1());
+    }
+
+    /// The trajectory; times past the last step take its end state.
+    fn finish(mut self, system: &PneumaticModel<N>) -> Trajectory {
+        if let Some(y) = self.last_end {
+            while let Some(&t) = self.times.get(self.next) {
+                self.record(system, t, &y);
+                self.next += 1;
+            }
+        }
+        self.trajectory
+    }
+
+    fn record(&mut self, system: &PneumaticModel<N>, t: f64, y: &SVector<f64, N>) {
+        let (ra, rb) = system.axis_rates(y);
+        let tr = &mut self.trajectory;
         tr.t.push(t);
         tr.x.push(y[idx::X_A] + y[idx::X_B]);
         tr.x_a.push(y[idx::X_A]);
@@ -214,5 +237,4 @@ fn sample<const N: usize>(
         tr.u_a.push(ra.voltage);
         tr.u_b.push(rb.voltage);
     }
-    tr
 }
