@@ -226,12 +226,11 @@ the setpoint. Per run (N):\n\n| Run | A drive | A hold | A moved | B drive | B h
     );
     let _ = writeln!(
         out,
-        "- runs without a settling time, {} ({}): {}\n",
+        "- runs without a settling time, {} (see `treated_runs` in analysis.json): {}\n",
         match study.file.study.missing {
             crate::study::MissingPolicy::Censor => "censored at t_end",
             crate::study::MissingPolicy::Exclude => "excluded from the analysis",
         },
-        "see `treated_runs` in analysis.json",
         list(&result.treated_runs().map(|t| t.run).collect::<Vec<_>>())
     );
     Ok(())
