@@ -39,7 +39,9 @@ integration-only call. The settling-time errors are those of the timed
 Writes benches/results/peers.md (work-precision table, machine named),
 peers.json and peers.png, and prints pneuma's speed-up over each peer at
 matched accuracy (the cheapest run of each that has settling time within
-1e-5 s and x within 1e-6 m of the truth), for both time definitions.
+1e-5 s and x within 1e-6 m of the truth), for both time definitions; and
+the speed-up of pneuma's default run (rtol 1e-6) over each peer's cheapest
+run that is at least as accurate as it.
 
     pip install -r benches/requirements.txt
     python benches/peers.py [--quick] [--repeats N]
@@ -73,6 +75,8 @@ EPS = 0.02
 # Matched accuracy (the targets).
 TOL_TS = 1e-5  # s
 TOL_X = 1e-6  # m
+# pneuma's default relative tolerance (Params::default().simulation.rtol).
+PN_DEFAULT_RTOL = 1e-6
 
 
 # --------------------------------------------------------------------------
@@ -595,6 +599,40 @@ def main(argv=None):
                   f"{sb:.1f}x against its bare solve ({fmt_ms(b['wall_solve'])} ms at rtol {b['rtol']:.0e})")
     else:
         lines.append("pneuma met neither target at any tolerance of the ladder.")
+
+    # The other reading of "the same accuracy": pneuma's default run (the
+    # package's default rtol) against each peer's cheapest run that is at
+    # least as accurate as it in both errors.
+    default_speedups = {}
+    dflt = next((r for r in results if r["solver"] == PN and r["rtol"] == PN_DEFAULT_RTOL), None)
+    if dflt is not None:
+        lines += ["", f"## pneuma's default run (rtol {PN_DEFAULT_RTOL:g}) against peers at least as accurate",
+                  "",
+                  f"pneuma at its default rtol: {fmt_ms(dflt['wall_settle'])} ms, max x error "
+                  f"{dflt['err_x']:.2e} m, settling-time error {dflt['err_ts']:.2e} s. For each peer, "
+                  "its cheapest run with both errors at most these.",
+                  "",
+                  "| peer | like for like, cheapest such run | speed-up (like for like) "
+                  "| solve only, cheapest such run | speed-up (vs solve only) |",
+                  "| --- | --- | ---: | --- | ---: |"]
+        as_good = lambda r: r["err_ts"] <= dflt["err_ts"] and r["err_x"] <= dflt["err_x"]
+        for name, _, _ in peers:
+            if name == PN:
+                continue
+            runs = [r for r in results if r["solver"] == name and as_good(r)]
+            if not runs:
+                lines.append(f"| {name} | none of its runs is as accurate | - | - | - |")
+                continue
+            a = min(runs, key=lambda r: r["wall_settle"])
+            b = min(runs, key=lambda r: r["wall_solve"])
+            sa, sb = a["wall_settle"] / dflt["wall_settle"], b["wall_solve"] / dflt["wall_settle"]
+            default_speedups[name] = dict(like_for_like=sa, like_for_like_run=a["rtol"], solve_only=sb,
+                                          solve_only_run=b["rtol"])
+            lines.append(f"| {name} | rtol {a['rtol']:.0e}, {fmt_ms(a['wall_settle'])} ms | **{sa:.1f}x** | "
+                         f"rtol {b['rtol']:.0e}, {fmt_ms(b['wall_solve'])} ms | {sb:.1f}x |")
+            print(f"speed-up of pneuma's default run over {name} at least as accurate: {sa:.1f}x like for like "
+                  f"({fmt_ms(a['wall_settle'])} ms at rtol {a['rtol']:.0e} vs {fmt_ms(dflt['wall_settle'])} ms), "
+                  f"{sb:.1f}x against its bare solve ({fmt_ms(b['wall_solve'])} ms at rtol {b['rtol']:.0e})")
     with open(os.path.join(OUT, "peers.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     with open(os.path.join(OUT, "peers.json"), "w") as fh:
@@ -604,7 +642,9 @@ def main(argv=None):
                                       "null for pneuma (no integration-only call in the package)",
                            wall_settle="solve + settling time end to end (scipy dense_output + root finding, "
                                        "CVODE + Hermite + root finding); pneuma.simulate (with all its metrics)"),
-                       speedup_at_matched_accuracy=speedups, results=results), fh, indent=1)
+                       speedup_at_matched_accuracy=speedups,
+                       speedup_of_default_run_at_its_accuracy=default_speedups,
+                       results=results), fh, indent=1)
 
     if not args.no_plot:
         import matplotlib
