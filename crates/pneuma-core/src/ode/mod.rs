@@ -38,5 +38,5 @@ pub use error::SolverError;
 pub use linear::{Structure, StructuredLu};
 pub use options::{Method, SolverOptions, Stats};
 pub use problem::OdeSystem;
-pub use rosenbrock::{rodas4_step, rosenbrock_step, RosenbrockStep};
+pub use rosenbrock::{rosenbrock_step, RosenbrockStep};
 pub use solver::{integrate, Solver};

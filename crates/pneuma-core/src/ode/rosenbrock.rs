@@ -13,7 +13,7 @@ use nalgebra::{Const, DimMin, SMatrix, SVector};
 use super::dense::{DenseStep, DENSE_TERMS};
 use super::linear::{Structure, StructuredLu};
 use super::problem::OdeSystem;
-use super::tableau::{RosenbrockTableau, RODAS4};
+use super::tableau::RosenbrockTableau;
 
 /// The outcome of one Rosenbrock trial step.
 #[derive(Clone, Copy, Debug)]
@@ -28,29 +28,14 @@ pub struct RosenbrockStep<const N: usize> {
     pub rhs_evals: usize,
 }
 
-/// One Rodas4 step of size `h` from (t, y) without any step-size logic.
+/// One step of size `h` of the Rosenbrock method `tab` (transformed form,
+/// see [`RosenbrockTableau`]) from (t, y), without any step-size logic: the
+/// building block the solver's step loop uses, exposed for tests and
+/// experiments.
 ///
 /// `f0` = f(t, y), `jac` = ∂f/∂y(t, y) and `ft` = ∂f/∂t(t, y) are supplied
 /// by the caller so that they can be reused when a step is retried with a
 /// smaller h. Returns `None` if W = I/(γh) − J is singular.
-#[inline]
-pub fn rodas4_step<const N: usize, S: OdeSystem<N>>(
-    system: &S,
-    t: f64,
-    y: &SVector<f64, N>,
-    f0: &SVector<f64, N>,
-    jac: &SMatrix<f64, N, N>,
-    ft: &SVector<f64, N>,
-    h: f64,
-) -> Option<RosenbrockStep<N>>
-where
-    Const<N>: DimMin<Const<N>, Output = Const<N>>,
-{
-    rosenbrock_step(&RODAS4, system, t, y, f0, jac, ft, h)
-}
-
-/// One step of the Rosenbrock method `tab` (transformed form, see
-/// [`RosenbrockTableau`]); see [`rodas4_step`] for the arguments.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn rosenbrock_step<const N: usize, const S: usize, Sys: OdeSystem<N>>(
@@ -67,27 +52,10 @@ where
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
     let structure = Structure::detect(jac);
-    rosenbrock_step_structured(tab, system, t, y, f0, jac, &structure, ft, h)
-}
-
-/// [`rosenbrock_step`] with the Jacobian's [`Structure`] already known.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-pub(crate) fn rosenbrock_step_structured<const N: usize, const S: usize, Sys: OdeSystem<N>>(
-    tab: &RosenbrockTableau<S>,
-    system: &Sys,
-    t: f64,
-    y: &SVector<f64, N>,
-    f0: &SVector<f64, N>,
-    jac: &SMatrix<f64, N, N>,
-    structure: &Structure<N>,
-    ft: &SVector<f64, N>,
-    h: f64,
-) -> Option<RosenbrockStep<N>> {
     let mut u = [SVector::<f64, N>::zeros(); S];
     let mut lu = StructuredLu::new();
     let (y1, err, rhs_evals) = trial_step(
-        tab, system, t, y, f0, jac, structure, ft, h, &mut lu, &mut u,
+        tab, system, t, y, f0, jac, &structure, ft, h, &mut lu, &mut u,
     )?;
     Some(RosenbrockStep {
         y1,
