@@ -2,9 +2,7 @@
 
 use crate::cli::Failure;
 use anyhow::Context;
-use pneuma_core::{
-    config, simulate, simulate_sampled, ConfigError, Params, Profile, Run, SimulationError,
-};
+use pneuma_core::{config, simulate_sampled, ConfigError, Params, Profile, Run, SimulationError};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -46,25 +44,11 @@ pub fn load_params(
 pub fn run(args: SimulateArgs) -> Result<(), Failure> {
     let params =
         load_params(args.config.as_ref(), args.profile).map_err(|e| Failure::Input(e.into()))?;
-    let to_failure = |e: SimulationError| match e {
+    // Sampled as the steps arrive: nothing but the samples is kept.
+    let (run, trajectory) = simulate_sampled(&params, args.dt).map_err(|e| match e {
         SimulationError::Config(c) => Failure::Input(c.into()),
         other => Failure::Run(other.into()),
-    };
-    // The trajectory (every step kept) only when something draws or writes it.
-    let (run, trajectory) = if args.out.is_some() || args.plot.is_some() {
-        simulate_sampled(&params, args.dt).map_err(to_failure)?
-    } else {
-        if !(args.dt.is_finite() && args.dt > 0.0) {
-            let e = ConfigError::invalid(
-                "dt",
-                args.dt.to_string(),
-                "must be a positive number of seconds",
-            );
-            return Err(Failure::Input(e.into()));
-        }
-        let run = simulate(&params).map_err(to_failure)?;
-        (run, Default::default())
-    };
+    })?;
     if let Some(path) = &args.out {
         write_csv(path, &trajectory).with_context(|| format!("writing {}", path.display()))?;
     }
