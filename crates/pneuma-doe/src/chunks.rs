@@ -136,4 +136,22 @@ levels = [0.1, 0.2]
         assert_eq!(merged, Err(ChunkError::MissingRun { run: 2 }));
         assert_eq!(complete_in_order(&study, back).unwrap(), all);
     }
+
+    #[test]
+    fn a_row_keeps_the_header_width_for_a_run_outside_the_design() {
+        use crate::runner::{SimRecord, Status};
+        let study = Study::from_toml(STUDY, std::path::Path::new(".")).unwrap();
+        let rec = RunRecord {
+            run: 99,
+            sims: vec![SimRecord {
+                condition: 1,
+                metrics: vec![None; metric_columns().len()],
+                counters: [0; 3],
+                status: Status::Failed("no such run".into()),
+            }],
+        };
+        let row = &rows(&study, &rec)[0];
+        assert_eq!(row.len(), store::header(&study).len());
+        assert_eq!(row.last().map(String::as_str), Some("no such run"));
+    }
 }

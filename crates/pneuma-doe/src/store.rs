@@ -77,11 +77,21 @@ fn num(v: Option<f64>) -> String {
 
 /// The CSV rows of one run (one per noise condition).
 pub fn rows(study: &Study, rec: &RunRecord) -> Vec<Vec<String>> {
-    let spec = study.run_spec(rec.run).unwrap_or(crate::study::RunSpec {
-        run: rec.run,
-        levels: vec![None; study.file.factors.len()],
-        settings: Vec::new(),
-    });
+    // Level and setting cells; empty ones (the header's count) for a run
+    // number outside the design, which only a failed record can carry.
+    let (levels, settings): (Vec<String>, Vec<String>) = match study.run_spec(rec.run) {
+        Some(spec) => (
+            spec.levels
+                .iter()
+                .map(|l| l.map(|l| l.to_string()).unwrap_or_default())
+                .collect(),
+            spec.settings.iter().map(|(_, v)| num(Some(*v))).collect(),
+        ),
+        None => (
+            vec![String::new(); study.file.factors.len()],
+            vec![String::new(); study.parameter_paths.len()],
+        ),
+    };
     let sn = run_sn(study, rec);
     rec.sims
         .iter()
@@ -90,12 +100,8 @@ pub fn rows(study: &Study, rec: &RunRecord) -> Vec<Vec<String>> {
             if study.noise_conditions.len() > 1 {
                 row.push(s.condition.to_string());
             }
-            row.extend(
-                spec.levels
-                    .iter()
-                    .map(|l| l.map(|l| l.to_string()).unwrap_or_default()),
-            );
-            row.extend(spec.settings.iter().map(|(_, v)| num(Some(*v))));
+            row.extend(levels.iter().cloned());
+            row.extend(settings.iter().cloned());
             row.extend(s.metrics.iter().map(|m| num(*m)));
             row.extend(s.counters.iter().map(|c| c.to_string()));
             let (y, treatment) = response(study, s);
