@@ -98,6 +98,17 @@ pub(crate) fn in_pool<T: Send>(
     })
 }
 
+/// The analysis of every run's record (in run order), keeping the records
+/// for the runs.csv columns.
+fn finish_records(
+    s: &CoreStudy,
+    records: Vec<RunRecord>,
+    full: bool,
+) -> Result<(Vec<RunRecord>, SweepResult)> {
+    let outcomes = Outcomes::from_records(s, &records);
+    Ok((records, finish(s, outcomes, 0, full)?))
+}
+
 /// Runs every run of a study, then the analysis, the confirmation run and
 /// (when asked or when the study says `check_full`) the full grid, exactly
 /// as `pneuma sweep` does, without writing files.
@@ -112,9 +123,7 @@ pub(crate) fn sweep(
     let s = study.inner.clone();
     let full = check_full || s.file.study.check_full;
     let (records, result) = in_pool(py, threads, || {
-        let records = chunks::run_all(&s);
-        let outcomes = Outcomes::from_records(&s, &records);
-        Ok((records, finish(&s, outcomes, 0, full)?))
+        finish_records(&s, chunks::run_all(&s), full)
     })?;
     sweep_output(py, &s, &records, &result)
 }
@@ -152,9 +161,7 @@ pub(crate) fn finish_rows(
     let full = check_full || s.file.study.check_full;
     let (records, result) = in_pool(py, threads, || {
         let records = chunks::records_from_rows(&s, &rows)?;
-        let records = chunks::complete_in_order(&s, records)?;
-        let outcomes = Outcomes::from_records(&s, &records);
-        Ok((records, finish(&s, outcomes, 0, full)?))
+        finish_records(&s, chunks::complete_in_order(&s, records)?, full)
     })?;
     sweep_output(py, &s, &records, &result)
 }
