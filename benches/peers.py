@@ -500,15 +500,32 @@ def main(argv=None):
     load_end = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     elapsed = time.perf_counter() - t_start
 
-    # Matched accuracy: the cheapest run of each solver meeting both targets,
-    # cheapest by each time definition.
+    # Matched accuracy: both errors within the issue's targets.
     ok = lambda r: r["err_ts"] <= TOL_TS and r["err_x"] <= TOL_X
-    best = {"wall_settle": {}, "wall_solve": {}}
-    for key, b in best.items():
-        for r in results:
-            k = key if r["solver"] != PN else "wall_settle"
-            if ok(r) and (r["solver"] not in b or r[k] < b[r["solver"]][k]):
-                b[r["solver"]] = r
+
+    def speedups_over_peers(ref, qualifies, label, none_text):
+        """Table rows and speed-ups of the pneuma run `ref` over each peer's
+        cheapest qualifying run, by each time definition."""
+        rows, out = [], {}
+        for name, _, _ in peers:
+            if name == PN:
+                continue
+            runs = [r for r in results if r["solver"] == name and qualifies(r)]
+            if not runs:
+                rows.append(f"| {name} | {none_text} | - | - | - |")
+                continue
+            a = min(runs, key=lambda r: r["wall_settle"])
+            b = min(runs, key=lambda r: r["wall_solve"])
+            sa, sb = a["wall_settle"] / ref["wall_settle"], b["wall_solve"] / ref["wall_settle"]
+            out[name] = dict(like_for_like=sa, like_for_like_run=a["rtol"], solve_only=sb,
+                             solve_only_run=b["rtol"])
+            rows.append(f"| {name} | rtol {a['rtol']:.0e}, {fmt_ms(a['wall_settle'])} ms | **{sa:.1f}x** | "
+                        f"rtol {b['rtol']:.0e}, {fmt_ms(b['wall_solve'])} ms | {sb:.1f}x |")
+            print(f"speed-up of {label} over {name}: {sa:.1f}x like for like "
+                  f"({fmt_ms(a['wall_settle'])} ms at rtol {a['rtol']:.0e} vs {fmt_ms(ref['wall_settle'])} ms), "
+                  f"{sb:.1f}x against its bare solve ({fmt_ms(b['wall_solve'])} ms at rtol {b['rtol']:.0e})")
+        return rows, out
+
     d_ref = [r["info"]["ts_vs_model_ref"] for r in results if "ts_vs_model_ref" in r["info"]]
     os.makedirs(OUT, exist_ok=True)
     lines = [
@@ -567,8 +584,9 @@ def main(argv=None):
     lines += ["", f"## Speed-up at matched accuracy (settling time within {TOL_TS:g} s, x within {TOL_X:g} m)",
               ""]
     speedups = {}
-    if PN in best["wall_settle"]:
-        ref = best["wall_settle"][PN]
+    pn_ok = [r for r in results if r["solver"] == PN and ok(r)]
+    if pn_ok:
+        ref = min(pn_ok, key=lambda r: r["wall_settle"])
         lines += [
             "Method: for each solver, the cheapest run of the ladder (by the time definition of "
             "the column) whose settling-time error and max x error both meet the targets; "
@@ -582,21 +600,9 @@ def main(argv=None):
             "(like for like) | solve only, cheapest matching run | speed-up of pneuma (vs solve only) |",
             "| --- | --- | ---: | --- | ---: |",
         ]
-        for name, _, _ in peers:
-            if name == PN:
-                continue
-            if name not in best["wall_settle"]:
-                lines.append(f"| {name} | none of its runs met both targets | - | - | - |")
-                continue
-            a, b = best["wall_settle"][name], best["wall_solve"][name]
-            sa, sb = a["wall_settle"] / ref["wall_settle"], b["wall_solve"] / ref["wall_settle"]
-            speedups[name] = dict(like_for_like=sa, like_for_like_run=a["rtol"], solve_only=sb,
-                                  solve_only_run=b["rtol"])
-            lines.append(f"| {name} | rtol {a['rtol']:.0e}, {fmt_ms(a['wall_settle'])} ms | **{sa:.1f}x** | "
-                         f"rtol {b['rtol']:.0e}, {fmt_ms(b['wall_solve'])} ms | {sb:.1f}x |")
-            print(f"speed-up of pneuma over {name} at matched accuracy: {sa:.1f}x like for like "
-                  f"({fmt_ms(a['wall_settle'])} ms at rtol {a['rtol']:.0e} vs {fmt_ms(ref['wall_settle'])} ms), "
-                  f"{sb:.1f}x against its bare solve ({fmt_ms(b['wall_solve'])} ms at rtol {b['rtol']:.0e})")
+        rows, speedups = speedups_over_peers(ref, ok, "pneuma at matched accuracy",
+                                             "none of its runs met both targets")
+        lines += rows
     else:
         lines.append("pneuma met neither target at any tolerance of the ladder.")
 
@@ -616,23 +622,9 @@ def main(argv=None):
                   "| solve only, cheapest such run | speed-up (vs solve only) |",
                   "| --- | --- | ---: | --- | ---: |"]
         as_good = lambda r: r["err_ts"] <= dflt["err_ts"] and r["err_x"] <= dflt["err_x"]
-        for name, _, _ in peers:
-            if name == PN:
-                continue
-            runs = [r for r in results if r["solver"] == name and as_good(r)]
-            if not runs:
-                lines.append(f"| {name} | none of its runs is as accurate | - | - | - |")
-                continue
-            a = min(runs, key=lambda r: r["wall_settle"])
-            b = min(runs, key=lambda r: r["wall_solve"])
-            sa, sb = a["wall_settle"] / dflt["wall_settle"], b["wall_solve"] / dflt["wall_settle"]
-            default_speedups[name] = dict(like_for_like=sa, like_for_like_run=a["rtol"], solve_only=sb,
-                                          solve_only_run=b["rtol"])
-            lines.append(f"| {name} | rtol {a['rtol']:.0e}, {fmt_ms(a['wall_settle'])} ms | **{sa:.1f}x** | "
-                         f"rtol {b['rtol']:.0e}, {fmt_ms(b['wall_solve'])} ms | {sb:.1f}x |")
-            print(f"speed-up of pneuma's default run over {name} at least as accurate: {sa:.1f}x like for like "
-                  f"({fmt_ms(a['wall_settle'])} ms at rtol {a['rtol']:.0e} vs {fmt_ms(dflt['wall_settle'])} ms), "
-                  f"{sb:.1f}x against its bare solve ({fmt_ms(b['wall_solve'])} ms at rtol {b['rtol']:.0e})")
+        rows, default_speedups = speedups_over_peers(
+            dflt, as_good, "pneuma's default run at least as accurate", "none of its runs is as accurate")
+        lines += rows
     with open(os.path.join(OUT, "peers.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     with open(os.path.join(OUT, "peers.json"), "w") as fh:
