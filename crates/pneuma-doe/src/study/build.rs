@@ -2,7 +2,7 @@
 //! design a study names, sampled (lhs) runs, and error key prefixes.
 
 use super::file::{FactorSpec, StudyFile};
-use super::{bad, RunSpec, Setting};
+use super::{bad, Setting};
 use crate::design::{self, Design};
 use pneuma_core::config::{self, ConfigError};
 
@@ -270,13 +270,12 @@ pub(super) fn build_design(
         .map_err(to_err)
 }
 
-/// Most samples of an `lhs` design (every run is validated and stored).
+/// Most samples of an `lhs` design (every run is validated; its unit-cube point is stored).
 pub const MAX_LHS_SAMPLES: usize = 1_000_000;
 
-pub(super) fn lhs_runs(
-    file: &StudyFile,
-    paths: &[Vec<String>],
-) -> Result<Vec<RunSpec>, ConfigError> {
+/// The unit-cube points of an `lhs` design, flat (one row of
+/// `file.factors.len()` coordinates per sample).
+pub(super) fn lhs_points(file: &StudyFile) -> Result<Vec<f64>, ConfigError> {
     let s = &file.study;
     let n = s
         .samples
@@ -292,24 +291,25 @@ pub(super) fn lhs_runs(
     let seed = s.seed.unwrap_or(0);
     let u = design::latin_hypercube(n, file.factors.len(), seed)
         .map_err(|e| bad("study.samples", n.to_string(), e.to_string()))?;
-    Ok(u.iter()
-        .enumerate()
-        .map(|(i, point)| {
-            let mut settings = Vec::new();
-            for ((f, ps), &x) in file.factors.iter().zip(paths).zip(point) {
-                let (lo, hi) = (
-                    f.min.as_ref().map(|v| v.to_vec()).unwrap_or_default(),
-                    f.max.as_ref().map(|v| v.to_vec()).unwrap_or_default(),
-                );
-                for (k, p) in ps.iter().enumerate() {
-                    settings.push((p.clone(), lo[k] + x * (hi[k] - lo[k])));
-                }
-            }
-            RunSpec {
-                run: i + 1,
-                levels: vec![None; file.factors.len()],
-                settings,
-            }
-        })
-        .collect())
+    Ok(u.concat())
+}
+
+/// The settings of an `lhs` sample at unit-cube `point`: each factor's
+/// parameters between their `min` and `max`.
+pub(super) fn lhs_settings(
+    factors: &[FactorSpec],
+    paths: &[Vec<String>],
+    point: &[f64],
+) -> Vec<Setting> {
+    let mut settings = Vec::new();
+    for ((f, ps), &x) in factors.iter().zip(paths).zip(point) {
+        let (lo, hi) = (
+            f.min.as_ref().map(|v| v.to_vec()).unwrap_or_default(),
+            f.max.as_ref().map(|v| v.to_vec()).unwrap_or_default(),
+        );
+        for (k, p) in ps.iter().enumerate() {
+            settings.push((p.clone(), lo[k] + x * (hi[k] - lo[k])));
+        }
+    }
+    settings
 }

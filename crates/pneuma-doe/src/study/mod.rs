@@ -15,7 +15,9 @@ pub use file::{
 
 use crate::design;
 use crate::design::Design;
-use build::{build_design, check_factors, lhs_runs, prefix_key, serde_error, settings_at};
+use build::{
+    build_design, check_factors, lhs_points, lhs_settings, prefix_key, serde_error, settings_at,
+};
 use pneuma_core::config::{self, ConfigError};
 use pneuma_core::{Metrics, Params, Profile};
 use toml::{Table, Value};
@@ -43,8 +45,9 @@ pub struct Study {
     pub file: StudyFile,
     /// The inner design (None for `lhs`).
     pub design: Option<Design>,
-    /// The runs of a sampled (`lhs`) design; empty for a levelled one.
-    sampled_runs: Vec<RunSpec>,
+    /// The unit-cube points of a sampled (`lhs`) design, one row of
+    /// `file.factors.len()` coordinates per run; empty for a levelled one.
+    sampled_points: Vec<f64>,
     /// Each factor's parameter paths.
     factor_paths: Vec<Vec<String>>,
     /// Noise conditions (outer array: full factorial of the noise levels);
@@ -202,12 +205,15 @@ impl Study {
         }
 
         let level_counts: Vec<usize> = file.factors.iter().map(|f| f.levels.len()).collect();
-        let (design, sampled_runs) = if lhs {
-            (None, lhs_runs(&file, &factors)?)
+        let (design, sampled_points) = if lhs {
+            (None, lhs_points(&file)?)
         } else {
             (Some(build_design(&file, &level_counts, dir)?), Vec::new())
         };
-        let run_count = design.as_ref().map_or(sampled_runs.len(), Design::n_runs);
+        let run_count = design.as_ref().map_or(
+            sampled_points.len() / file.factors.len().max(1),
+            Design::n_runs,
+        );
         let noise_conditions = if file.noise.is_empty() {
             vec![Vec::new()]
         } else {
@@ -245,7 +251,7 @@ impl Study {
         let study = Study {
             file,
             design,
-            sampled_runs,
+            sampled_points,
             factor_paths: factors,
             noise_conditions,
             parameter_paths,
@@ -266,9 +272,10 @@ impl Study {
 
     /// Number of inner runs.
     pub fn run_count(&self) -> usize {
-        self.design
-            .as_ref()
-            .map_or(self.sampled_runs.len(), Design::n_runs)
+        self.design.as_ref().map_or(
+            self.sampled_points.len() / self.file.factors.len().max(1),
+            Design::n_runs,
+        )
     }
 
     /// Inner run `run` (1-based), None outside the design.
@@ -280,7 +287,16 @@ impl Study {
                 levels: row.iter().map(|&l| Some(l)).collect(),
                 settings: settings_at(&self.file.factors, &self.factor_paths, &row),
             }),
-            None => self.sampled_runs.get(i).cloned(),
+            None => {
+                let k = self.file.factors.len();
+                self.sampled_points
+                    .get(i * k..(i + 1) * k)
+                    .map(|point| RunSpec {
+                        run,
+                        levels: vec![None; k],
+                        settings: lhs_settings(&self.file.factors, &self.factor_paths, point),
+                    })
+            }
         }
     }
 
