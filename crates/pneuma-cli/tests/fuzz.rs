@@ -1,7 +1,9 @@
 //! A bounded random-mutation fuzzer through the real binary. It mutates
 //! configs, studies, csv designs, response files and runs.csv before a
-//! resume, and flags any exit other than 0, 1 or 2, panic text, a hang past
-//! a timeout, or memory over a limit (the child runs under `ulimit -v`).
+//! resume, and flags any exit other than 0, 1 or 2, panic text, a hang, or
+//! memory over a limit (the child runs under `ulimit -v`). A hang is judged
+//! on the child's CPU time, not on wall time, so that a slow valid case on
+//! a loaded machine is not one (see [`Limits`]).
 //!
 //! `cargo test --release -p pneuma-cli --test fuzz` runs `PNEUMA_FUZZ_CASES`
 //! cases (default 600, about a minute on 2 cores) from `PNEUMA_FUZZ_SEED`
@@ -15,11 +17,31 @@ use common::root;
 use rand_chacha::rand_core::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::io::Read;
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-/// Wall time a case may take before it counts as a hang.
-const TIMEOUT: Duration = Duration::from_secs(20);
+/// When a running child counts as hung.
+#[derive(Clone, Copy, Debug)]
+struct Limits {
+    /// CPU time (user + system, all threads) it may use: a busy hang. A
+    /// loaded machine gives a case less CPU a second, not more work.
+    cpu: Duration,
+    /// Wall time it may go without using any CPU: a blocked hang (a
+    /// deadlock, a wait that never ends). A runnable process gets CPU every
+    /// scheduler period however loaded the machine is.
+    stall: Duration,
+    /// Wall time in all: a backstop for a child that trickles CPU forever.
+    wall: Duration,
+}
+
+/// The fuzzer's limits: 20 s of CPU is far beyond any valid case (they
+/// are cut to short horizons), which runs in well under a second of CPU.
+const LIMITS: Limits = Limits {
+    cpu: Duration::from_secs(20),
+    stall: Duration::from_secs(20),
+    wall: Duration::from_secs(300),
+};
 /// Virtual memory limit of a case (KiB).
 const MEMORY_KIB: u64 = 4 * 1024 * 1024;
 
@@ -223,24 +245,12 @@ fn run_checked(dir: &Path, args: &[String]) -> Result<Option<i32>, String> {
         .stderr(Stdio::piped())
         .spawn()
         .map_err(|e| format!("spawn failed: {e}"))?;
-    let start = Instant::now();
-    loop {
-        match child.try_wait() {
-            Ok(Some(_)) => break,
-            Ok(None) if start.elapsed() > TIMEOUT => {
-                let _ = child.kill();
-                let _ = child.wait();
-                return Err(format!("hang: still running after {TIMEOUT:?}"));
-            }
-            Ok(None) => std::thread::sleep(Duration::from_millis(2)),
-            Err(e) => return Err(format!("wait failed: {e}")),
-        }
-    }
-    let out = child
-        .wait_with_output()
-        .map_err(|e| format!("wait failed: {e}"))?;
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let code = out.status.code();
+    let stderr = watch(&mut child, LIMITS)?;
+    let code = child
+        .wait()
+        .map_err(|e| format!("wait failed: {e}"))?
+        .code();
+    let stderr = String::from_utf8_lossy(&stderr);
     if !matches!(code, Some(0..=2)) {
         return Err(format!("exit {code:?} (signal or crash): {stderr}"));
     }
@@ -251,6 +261,68 @@ fn run_checked(dir: &Path, args: &[String]) -> Result<Option<i32>, String> {
         return Err(format!("exit 2 without an error message: {stderr}"));
     }
     Ok(code)
+}
+
+/// Waits for `child` to exit and returns its stderr (read all along, so a
+/// full pipe cannot stall it), or kills it and says why it counts as hung.
+fn watch(child: &mut Child, limits: Limits) -> Result<Vec<u8>, String> {
+    let mut pipe = child.stderr.take();
+    let reader = std::thread::spawn(move || {
+        let mut text = Vec::new();
+        if let Some(p) = pipe.as_mut() {
+            let _ = p.read_to_end(&mut text);
+        }
+        text
+    });
+    let start = Instant::now();
+    let (mut cpu, mut progress) = (Duration::ZERO, start);
+    let hang = loop {
+        match child.try_wait() {
+            Ok(Some(_)) => break None,
+            Ok(None) => {}
+            Err(e) => break Some(format!("wait failed: {e}")),
+        }
+        // Without /proc, wall time stands in for CPU time.
+        let now = cpu_time(child.id()).unwrap_or_else(|| start.elapsed());
+        if now > cpu {
+            (cpu, progress) = (now, Instant::now());
+        }
+        if cpu > limits.cpu {
+            break Some(format!("hang: {cpu:?} of CPU (limit {:?})", limits.cpu));
+        }
+        if progress.elapsed() > limits.stall {
+            break Some(format!(
+                "hang: blocked, no CPU used for {:?} (after {cpu:?} of CPU)",
+                limits.stall
+            ));
+        }
+        if start.elapsed() > limits.wall {
+            break Some(format!(
+                "hang: still running after {:?} of wall time ({cpu:?} of CPU)",
+                limits.wall
+            ));
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    };
+    if let Some(why) = hang {
+        let _ = child.kill();
+        let _ = child.wait();
+        return Err(why);
+    }
+    reader.join().map_err(|_| "stderr reader panicked".to_string())
+}
+
+/// CPU time (user + system, summed over its threads) a live process has
+/// used, from /proc/<pid>/stat; None where that cannot be read.
+fn cpu_time(pid: u32) -> Option<Duration> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The fields after the command name (in parentheses, which may hold
+    // spaces) start at field 3; utime and stime are fields 14 and 15.
+    let fields: Vec<&str> = stat.get(stat.rfind(')')? + 2..)?.split(' ').collect();
+    let ticks = fields.get(11)?.parse::<u64>().ok()? + fields.get(12)?.parse::<u64>().ok()?;
+    // SAFETY: sysconf reads a constant of the system.
+    let per_second = unsafe { libc::sysconf(libc::_SC_CLK_TCK) };
+    (per_second > 0).then(|| Duration::from_secs_f64(ticks as f64 / per_second as f64))
 }
 
 /// Makes one case's files in `dir` and returns its command line.
@@ -446,4 +518,51 @@ fn mutated_inputs_never_crash_hang_or_exhaust_memory() {
     );
     assert_eq!(total, cases);
     let _ = std::fs::remove_dir_all(&base);
+}
+
+/// Spawns `program args` with its stderr piped, as the cases are.
+fn spawn(program: &str, args: &[&str]) -> Child {
+    Command::new(program)
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// The watcher catches a busy hang by its CPU time.
+#[test]
+fn a_busy_loop_is_a_hang() {
+    let limits = Limits {
+        cpu: Duration::from_millis(300),
+        stall: Duration::from_secs(600),
+        wall: Duration::from_secs(600),
+    };
+    let mut child = spawn("sh", &["-c", "while :; do :; done"]);
+    let why = watch(&mut child, limits).unwrap_err();
+    assert!(why.contains("of CPU (limit"), "{why}");
+    // On Linux the limit is on CPU time, not on its wall-time stand-in.
+    #[cfg(target_os = "linux")]
+    assert!(cpu_time(std::process::id()).is_some());
+}
+
+/// The watcher catches a blocked hang, which uses no CPU, and lets a
+/// short wait and its stderr through.
+#[test]
+fn a_blocked_child_is_a_hang() {
+    let limits = Limits {
+        cpu: Duration::from_secs(600),
+        stall: Duration::from_millis(300),
+        wall: Duration::from_secs(600),
+    };
+    let mut child = spawn("sleep", &["600"]);
+    let why = watch(&mut child, limits).unwrap_err();
+    assert!(why.contains("blocked"), "{why}");
+    let limits = Limits {
+        stall: Duration::from_secs(60),
+        ..limits
+    };
+    let mut child = spawn("sh", &["-c", "sleep 0.2; echo done >&2"]);
+    assert_eq!(watch(&mut child, limits).unwrap(), b"done\n");
 }

@@ -304,6 +304,8 @@ struct PerRun {
     obs: Vec<Vec<f64>>,
 }
 
+/// S/N and mean of each run of `responses`; a run whose S/N has no value
+/// is named in the error ([`AnalysisError::RunSn`]).
 fn per_run<R: AsRef<[f64]>>(
     runs: usize,
     responses: impl IntoIterator<Item = R>,
@@ -329,7 +331,11 @@ fn per_run<R: AsRef<[f64]>>(
         if ys.is_empty() {
             continue;
         }
-        p.sn.push(sn_ratio(ys, sn_type)?);
+        let sn = sn_ratio(ys, sn_type).map_err(|reason| AnalysisError::RunSn {
+            run: i + 1,
+            reason: Box::new(reason),
+        })?;
+        p.sn.push(sn);
         p.means.push(mean(ys)?);
         p.used.push(i + 1);
     }
@@ -585,4 +591,36 @@ fn intervals(t: &Tables, terms: &[String]) -> (Option<Interval>, Option<Interval
         }
     };
     (sn, mean)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::orthogonal;
+
+    /// The run whose S/N fails is named by its place among the responses
+    /// given, counting a run left out (empty) before it.
+    #[test]
+    fn a_run_without_sn_is_named() {
+        let l4 = orthogonal::lookup("L4").unwrap();
+        let runs: [&[f64]; 4] = [&[1.0, 2.0], &[], &[3.0, 3.0], &[4.0, 5.0]];
+        let err = analyze(&l4, &["A", "B", "C"], runs, SnType::NominalIsBest).unwrap_err();
+        assert_eq!(
+            err,
+            AnalysisError::RunSn {
+                run: 3,
+                reason: Box::new(AnalysisError::ZeroVariance {
+                    sn_type: SnType::NominalIsBest
+                }),
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            "run 3: S/N nominal-is-best: the replicates have zero variance"
+        );
+        // Smaller-is-better of 0: log10 of 0, in run 4.
+        let runs: [&[f64]; 4] = [&[1.0], &[2.0], &[3.0], &[0.0]];
+        let err = analyze(&l4, &["A", "B", "C"], runs, SnType::SmallerIsBetter).unwrap_err();
+        assert!(matches!(err, AnalysisError::RunSn { run: 4, .. }), "{err}");
+    }
 }

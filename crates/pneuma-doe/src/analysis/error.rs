@@ -72,6 +72,16 @@ pub enum AnalysisError {
         sn_type: SnType,
     },
 
+    /// One run's S/N has no value (see `reason`); the run is 1-based, in
+    /// the order the responses were given.
+    #[error("run {run}: {reason}")]
+    RunSn {
+        /// The 1-based run.
+        run: usize,
+        /// Why its S/N has no value.
+        reason: Box<AnalysisError>,
+    },
+
     /// Two inputs that must have the same length do not.
     #[error("{what}: expected {expected} values, got {found}")]
     LengthMismatch {

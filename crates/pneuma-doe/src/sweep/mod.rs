@@ -227,12 +227,9 @@ fn finish_with_grid(
     grid: Option<&design::Design>,
 ) -> Result<SweepResult, SweepError> {
     check_sn_domain(study, &outcomes, "the study's")?;
-    if study.design.is_some() {
-        check_run_sn(study, &outcomes, "the study's")?;
-    }
     let n = outcomes.runs();
     let tol = tie_tolerance(study, (0..n).map(|i| outcomes.mean(i)));
-    let analysis = analyse(study, &outcomes)?;
+    let analysis = analyse(study, &outcomes).map_err(|e| explain_run_sn(study, &outcomes, e))?;
     let confirmation = analysis.as_ref().map(|a| confirmation::confirm(study, a));
     let full_check = match (&analysis, grid) {
         (Some(a), Some(grid)) => Some(full_grid::full_grid(study, grid, a, tol, &outcomes)?),
@@ -264,7 +261,7 @@ fn finish_with_grid(
 }
 
 /// The analysis of a levelled design's outcomes (None for a sampled one).
-fn analyse(study: &Study, outcomes: &Outcomes) -> Result<Option<Analysis>, SweepError> {
+fn analyse(study: &Study, outcomes: &Outcomes) -> Result<Option<Analysis>, AnalysisError> {
     let Some(d) = &study.design else {
         return Ok(None);
     };
@@ -325,33 +322,25 @@ fn check_sn_domain(
     Ok(())
 }
 
-/// Refuses a run whose S/N has no value (log10 of 0, zero variance of its
-/// replicates), naming the run and whether censoring at t_end made it so,
-/// instead of the analysis's bare "the argument of log10 is 0".
-fn check_run_sn(study: &Study, outcomes: &Outcomes, what: &'static str) -> Result<(), SweepError> {
-    let sn_type = study.file.response.sn;
-    let mut ys = Vec::new();
-    for (i, run) in outcomes.iter().enumerate() {
-        ys.clear();
-        ys.extend(run.iter().filter_map(SimOutcome::response));
-        if ys.is_empty() {
-            continue;
-        }
-        if let Err(reason) = crate::analysis::sn_ratio(&ys, sn_type) {
-            let censored = run
-                .iter()
-                .filter(|s| s.response().is_some())
-                .all(|s| s.treatment == crate::responses::Treatment::CensoredAtTEnd);
-            return Err(SweepError::RunSn {
-                what,
-                run: i + 1,
-                reason,
-                censored,
-                t_end: study.t_end(),
-            });
-        }
+/// The analysis's error, with what the sweep knows of a run whose S/N has
+/// no value (log10 of 0, zero variance of its replicates): whose run it is
+/// and whether censoring at t_end made it so, instead of the bare reason.
+fn explain_run_sn(study: &Study, outcomes: &Outcomes, e: AnalysisError) -> SweepError {
+    let AnalysisError::RunSn { run, reason } = e else {
+        return SweepError::Analysis(e);
+    };
+    let censored = outcomes
+        .run(run - 1)
+        .iter()
+        .filter(|s| s.response().is_some())
+        .all(|s| s.treatment == crate::responses::Treatment::CensoredAtTEnd);
+    SweepError::RunSn {
+        what: "the study's",
+        run,
+        reason: *reason,
+        censored,
+        t_end: study.t_end(),
     }
-    Ok(())
 }
 
 /// Writes analysis.json (streamed: no copy of it is held in memory).
