@@ -4,8 +4,9 @@
 //! item 5), and a solver counter is refused as a response (issue 13, item 8).
 
 mod common;
-use common::{bin, temp_dir};
+use common::temp_dir;
 use std::path::Path;
+use std::process::Output;
 
 /// The cells of a Markdown table row: `|` separators that are not escaped
 /// by a backslash, minus the outer two.
@@ -41,15 +42,23 @@ fn tables(text: &str) -> Vec<Vec<&str>> {
     out
 }
 
-fn sweep(study: &Path, out: &Path) -> std::process::Output {
-    bin()
-        .arg("sweep")
-        .arg(study)
-        .arg("--out")
-        .arg(out)
-        .args(["-q", "--no-plots", "--threads", "2"])
-        .output()
-        .unwrap()
+/// Writes `text` to `study` and runs `pneuma sweep -q --no-plots` on it
+/// into `out`, with `args` after.
+fn write_and_sweep(study: &Path, text: &str, out: &Path, args: &[&str]) -> Output {
+    std::fs::write(study, text).unwrap();
+    common::sweep(study, out, args).output().unwrap()
+}
+
+/// A first sweep, on two threads.
+const FRESH: &[&str] = &["--threads", "2"];
+/// A resume of the sweep in the same folder.
+const RESUME: &[&str] = &["--resume"];
+
+/// Asserts that `out` exited with `code` and returns its stderr.
+fn exited(out: &Output, code: i32) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(code), "{stderr}");
+    stderr
 }
 
 /// Four factor names, each with a character Markdown reads as syntax.
@@ -78,15 +87,8 @@ fn factor_names_with_markdown_syntax_keep_every_table_row_whole() {
         ));
     }
     text.push_str("[response]\nmetric = \"settling_time\"\n");
-    let study = dir.join("names.toml");
-    std::fs::write(&study, text).unwrap();
-    let out = sweep(&study, &dir.join("out"));
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = write_and_sweep(&dir.join("names.toml"), &text, &dir.join("out"), FRESH);
+    exited(&out, 0);
     let report = std::fs::read_to_string(dir.join("out/report.md")).unwrap();
     let tables = tables(&report);
     assert!(tables.len() >= 4, "{report}");
@@ -150,10 +152,9 @@ fn larger_is_better_refuses_a_negative_response_naming_its_run() {
     let dir = temp_dir("lib-negative");
     let study = dir.join("negative.toml");
     let out_dir = dir.join("out");
-    std::fs::write(&study, format!("{OVERSHOOTING}sn = \"larger-is-better\"\n")).unwrap();
-    let out = sweep(&study, &out_dir);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    let with_sn = |sn: &str| format!("{OVERSHOOTING}sn = \"{sn}\"\n");
+    let out = write_and_sweep(&study, &with_sn("larger-is-better"), &out_dir, FRESH);
+    let stderr = exited(&out, 2);
     assert!(
         stderr.contains("run 2:") && stderr.contains("is negative"),
         "{stderr}"
@@ -163,41 +164,16 @@ fn larger_is_better_refuses_a_negative_response_naming_its_run() {
     // The runs are kept: changing only the S/N re-analyses them on resume.
     let runs = std::fs::read_to_string(out_dir.join("runs.csv")).unwrap();
     assert_eq!(runs.lines().count(), 3);
-    std::fs::write(
+    let out = write_and_sweep(
         &study,
-        format!("{OVERSHOOTING}sn = \"nominal-is-best-variance\"\n"),
-    )
-    .unwrap();
-    let out = bin()
-        .arg("sweep")
-        .arg(&study)
-        .arg("--out")
-        .arg(&out_dir)
-        .args(["-q", "--no-plots", "--resume"])
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    // nominal-is-best-variance needs replicates: refused before any run.
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
-    std::fs::write(
-        &study,
-        format!("{OVERSHOOTING}sn = \"smaller-is-better\"\n"),
-    )
-    .unwrap();
-    let out = bin()
-        .arg("sweep")
-        .arg(&study)
-        .arg("--out")
-        .arg(&out_dir)
-        .args(["-q", "--no-plots", "--resume"])
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        &with_sn("nominal-is-best-variance"),
+        &out_dir,
+        RESUME,
     );
+    // nominal-is-best-variance needs replicates: refused before any run.
+    exited(&out, 2);
+    let out = write_and_sweep(&study, &with_sn("smaller-is-better"), &out_dir, RESUME);
+    exited(&out, 0);
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out_dir.join("analysis.json")).unwrap())
             .unwrap();
@@ -211,12 +187,9 @@ fn larger_is_better_refuses_a_negative_response_naming_its_run() {
 #[test]
 fn a_solver_counter_is_refused_as_a_response_with_the_metrics_listed() {
     let dir = temp_dir("steps");
-    let study = dir.join("steps.toml");
     let text = OVERSHOOTING.replace("\"steady_state_error\"", "\"steps\"");
-    std::fs::write(&study, text).unwrap();
-    let out = sweep(&study, &dir.join("out"));
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    let out = write_and_sweep(&dir.join("steps.toml"), &text, &dir.join("out"), FRESH);
+    let stderr = exited(&out, 2);
     assert!(stderr.contains("response.metric"), "{stderr}");
     assert!(stderr.contains("solver counter"), "{stderr}");
     assert!(stderr.contains("settling_time"), "{stderr}");
@@ -238,19 +211,9 @@ fn the_wall_clock_warning_is_in_a_report_without_a_reference() {
         "parameters = [\"cylinder_b.stroke\", \"simulation.max_wall_time\"]\nlevels = [[0.1, 0.0], [0.2, 0.0], [0.3, 1e-9]]",
     );
     assert!(text.contains("max_wall_time"));
-    let study = dir.join("wall.toml");
-    std::fs::write(
-        &study,
-        text.replace("check_full = true", "check_full = false"),
-    )
-    .unwrap();
-    let out = sweep(&study, &dir.join("out"));
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let text = text.replace("check_full = true", "check_full = false");
+    let out = write_and_sweep(&dir.join("wall.toml"), &text, &dir.join("out"), FRESH);
+    exited(&out, 0);
     let report = std::fs::read_to_string(dir.join("out/report.md")).unwrap();
     // P4 is at level 3 in runs 3, 4 and 8 of the L9.
     assert!(
@@ -288,34 +251,16 @@ fn an_sn_without_value_names_the_run_and_its_censoring() {
     let dir = temp_dir("sn-censored");
     let study = dir.join("censored.toml");
     let out_dir = dir.join("out");
-    std::fs::write(&study, ALL_CENSORED).unwrap();
-    let out = sweep(&study, &out_dir);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    let out = write_and_sweep(&study, ALL_CENSORED, &out_dir, FRESH);
+    let stderr = exited(&out, 2);
     assert!(
         stderr.contains("run 1:") && stderr.contains("zero variance"),
         "{stderr}"
     );
     assert!(stderr.contains("censored at t_end = 0.05 s"), "{stderr}");
     // The runs are kept, and a resume with another S/N analyses them.
-    std::fs::write(
-        &study,
-        ALL_CENSORED.replace("nominal-is-best", "smaller-is-better"),
-    )
-    .unwrap();
-    let out = bin()
-        .arg("sweep")
-        .arg(&study)
-        .arg("--out")
-        .arg(&out_dir)
-        .args(["-q", "--no-plots", "--resume"])
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let text = ALL_CENSORED.replace("nominal-is-best", "smaller-is-better");
+    let out = write_and_sweep(&study, &text, &out_dir, RESUME);
+    exited(&out, 0);
     assert!(out_dir.join("analysis.json").exists());
 }

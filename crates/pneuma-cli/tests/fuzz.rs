@@ -16,8 +16,8 @@ mod common;
 use common::root;
 use rand_chacha::rand_core::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::path::{Path, PathBuf};
 use std::io::Read;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -309,7 +309,9 @@ fn watch(child: &mut Child, limits: Limits) -> Result<Vec<u8>, String> {
         let _ = child.wait();
         return Err(why);
     }
-    reader.join().map_err(|_| "stderr reader panicked".to_string())
+    reader
+        .join()
+        .map_err(|_| "stderr reader panicked".to_string())
 }
 
 /// CPU time (user + system, summed over its threads) a live process has
