@@ -22,8 +22,8 @@ struct AnovaLine<'a> {
     last: Option<Option<f64>>,
 }
 
-impl<'a> AnovaLine<'a> {
-    fn of_row(r: &'a AnovaRow) -> Self {
+impl<'a> From<&'a AnovaRow> for AnovaLine<'a> {
+    fn from(r: &'a AnovaRow) -> Self {
         AnovaLine {
             source: &r.source,
             df: r.df,
@@ -34,8 +34,10 @@ impl<'a> AnovaLine<'a> {
             last: None,
         }
     }
+}
 
-    fn of_categorical(r: &'a CategoricalRow, last: Option<f64>) -> Self {
+impl<'a> From<&'a CategoricalRow> for AnovaLine<'a> {
+    fn from(r: &'a CategoricalRow) -> Self {
         AnovaLine {
             source: &r.source,
             df: r.df,
@@ -43,7 +45,17 @@ impl<'a> AnovaLine<'a> {
             ms: r.ms,
             f: r.f,
             p: r.p,
-            last: Some(last),
+            last: None,
+        }
+    }
+}
+
+impl AnovaLine<'_> {
+    /// The line with a last column holding `value` (`-` when None).
+    fn with_last(self, value: Option<f64>) -> Self {
+        AnovaLine {
+            last: Some(value),
+            ..self
         }
     }
 }
@@ -147,7 +159,7 @@ fn regression_md(out: &mut String, title: &str, reg: &RegressionAnova) {
         out,
         "**{title}** (sequential SS; one linear term per factor in its level index)\n"
     );
-    anova_table_md(out, None, reg.sequential.iter().map(AnovaLine::of_row));
+    anova_table_md(out, None, reg.sequential.iter().map(AnovaLine::from));
     let _ = writeln!(
         out,
         "S = {}, R-sq = {} %, R-sq(adj) = {} %\n",
@@ -179,7 +191,7 @@ fn categorical_md(out: &mut String, title: &str, cat: &CategoricalAnova) {
             Some("% contribution (pure)"),
             p.rows
                 .iter()
-                .map(|r| AnovaLine::of_categorical(r, r.pct_contribution_pure)),
+                .map(|r| AnovaLine::from(r).with_last(r.pct_contribution_pure)),
         );
     }
 }
@@ -196,7 +208,7 @@ fn term_anova_md(out: &mut String, title: &str, t: &TermAnova) {
         Some("% contribution"),
         t.rows
             .iter()
-            .map(|r| AnovaLine::of_categorical(r, r.pct_contribution)),
+            .map(|r| AnovaLine::from(r).with_last(r.pct_contribution)),
     );
     if let Some(p) = &t.pure_error {
         let _ = write!(
@@ -222,7 +234,7 @@ fn term_anova_md(out: &mut String, title: &str, t: &TermAnova) {
             Some("% contribution"),
             p.rows
                 .iter()
-                .map(|r| AnovaLine::of_categorical(r, r.pct_contribution)),
+                .map(|r| AnovaLine::from(r).with_last(r.pct_contribution)),
         );
     }
 }
@@ -385,4 +397,55 @@ pub(super) fn analysis_md(a: &Analysis, levels: usize) -> String {
     prediction_md(&mut out, a, &a.prediction);
     anova_md(&mut out, a, None);
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A row of either type prints its six columns, and the last one only
+    /// when it is asked for (`-` for a None).
+    #[test]
+    fn anova_lines_from_both_row_types() {
+        let row = AnovaRow {
+            source: "P1".into(),
+            df: 2,
+            ss: 1.5,
+            ms: Some(0.75),
+            f: None,
+            p: None,
+        };
+        let cat = CategoricalRow {
+            source: "Error".into(),
+            df: 4,
+            ss: 0.25,
+            ms: Some(0.0625),
+            f: Some(3.0),
+            p: Some(0.125),
+            pct_contribution: Some(12.5),
+            ss_pure: None,
+            pct_contribution_pure: None,
+        };
+        let mut out = String::new();
+        anova_table_md(&mut out, None, std::iter::once(AnovaLine::from(&row)));
+        assert!(
+            out.ends_with("| P1 | 2 | 1.500000 | 0.750000 | - | - |\n\n"),
+            "{out}"
+        );
+        let mut out = String::new();
+        let lines = [
+            AnovaLine::from(&cat).with_last(cat.pct_contribution),
+            AnovaLine::from(&cat).with_last(cat.pct_contribution_pure),
+        ];
+        anova_table_md(&mut out, Some("%"), lines.into_iter());
+        let body: Vec<&str> = out.lines().skip(2).collect();
+        assert_eq!(
+            body,
+            [
+                "| Error | 4 | 0.250000 | 0.062500 | 3.0000 | 0.1250 | 12.50 |",
+                "| Error | 4 | 0.250000 | 0.062500 | 3.0000 | 0.1250 | - |",
+                "",
+            ]
+        );
+    }
 }
