@@ -3,8 +3,8 @@
 //!
 //! diffsol asks for f(y) and the Jacobian action J(y) v. Both call the
 //! very `PneumaticModel<10>` methods pneuma's Rodas4 uses. diffsol builds
-//! its dense Jacobian from N products J e_j at the same y, so the analytic
-//! Jacobian is cached per y: one `jacobian` evaluation per diffsol Jacobian
+//! its dense Jacobian from N products J e_j at the same (t, y), so the
+//! analytic Jacobian is cached per (t, y): one `jacobian` evaluation per diffsol Jacobian
 //! (as pneuma pays), plus N cheap mat-vec products.
 
 use std::cell::RefCell;
@@ -14,7 +14,7 @@ use diffsol::{
     OdeSolverMethod, OdeSolverProblem, OdeSolverStopReason,
 };
 use nalgebra::{SMatrix, SVector};
-use pneuma_core::model::{idx, PneumaticModel, N_STATIC};
+use pneuma_core::model::{idx, N_STATIC};
 use pneuma_core::ode::OdeSystem;
 
 type M = NalgebraMat<f64>;
@@ -47,39 +47,41 @@ impl Method {
     }
 }
 
-/// Builds the diffsol problem for `model` from `y0` at t = 0 with
-/// tolerances `rtol` and per-component `atol`.
-pub fn problem<'a>(
-    model: &'a PneumaticModel<N>,
-    y0: SVector<f64, N>,
+/// Builds the diffsol problem for `model` (the pneumatic model or any
+/// other [`OdeSystem`] of D states) from `y0` at t = 0 with tolerances
+/// `rtol` and per-component `atol`.
+pub fn problem<'a, const D: usize, S: OdeSystem<D>>(
+    model: &'a S,
+    y0: SVector<f64, D>,
     rtol: f64,
-    atol: &SVector<f64, N>,
+    atol: &SVector<f64, D>,
 ) -> OdeSolverProblem<impl OdeEquationsImplicit<M = M, V = V, T = f64, C = C> + 'a> {
-    let cache: RefCell<Option<(SVector<f64, N>, SMatrix<f64, N, N>)>> = RefCell::new(None);
+    type Cached<const D: usize> = Option<(f64, SVector<f64, D>, SMatrix<f64, D, D>)>;
+    let cache: RefCell<Cached<D>> = RefCell::new(None);
     OdeBuilder::<M>::new()
         .rtol(rtol)
         .atol(atol.iter().copied())
         .rhs_implicit(
             move |x, _p, t, y| {
-                let d = model.rhs(t, &SVector::<f64, N>::from_column_slice(x));
+                let d = model.rhs(t, &SVector::<f64, D>::from_column_slice(x));
                 y.copy_from_slice(d.as_slice());
             },
             move |x, _p, t, v, y| {
-                let xs = SVector::<f64, N>::from_column_slice(x);
+                let xs = SVector::<f64, D>::from_column_slice(x);
                 let mut c = cache.borrow_mut();
                 let j = match c.as_ref() {
-                    Some((cx, j)) if *cx == xs => *j,
+                    Some((ct, cx, j)) if *ct == t && *cx == xs => *j,
                     _ => {
                         let j = model.jacobian(t, &xs);
-                        *c = Some((xs, j));
+                        *c = Some((t, xs, j));
                         j
                     }
                 };
-                let r = j * SVector::<f64, N>::from_column_slice(v);
+                let r = j * SVector::<f64, D>::from_column_slice(v);
                 y.copy_from_slice(r.as_slice());
             },
         )
-        .init(move |_p, _t, y| y.copy_from_slice(y0.as_slice()), N)
+        .init(move |_p, _t, y| y.copy_from_slice(y0.as_slice()), D)
         .build()
         .expect("diffsol problem")
 }
