@@ -28,6 +28,11 @@ use pneuma_core::ode::{integrate, Method, OdeSystem, SolverOptions, Stats};
 use std::hint::black_box;
 use std::ops::ControlFlow;
 
+// diffsol's nalgebra backend, as `diffsol_peer::problem` builds it.
+type M = diffsol::NalgebraMat<f64>;
+type V = diffsol::NalgebraVec<f64>;
+type C = diffsol::NalgebraContext;
+
 /// The Rosenbrock methods timed on the stiff problems.
 const ROSENBROCK: [Method; 3] = [Method::Rodas4, Method::Rodas4p2, Method::Rodas5p];
 
@@ -112,21 +117,11 @@ where
 /// solver's construction included: the state at t_end.
 fn peer_solve<'a, Eqn>(problem: &'a OdeSolverProblem<Eqn>, peer: Peer, t_end: f64) -> Vec<f64>
 where
-    Eqn: OdeEquationsImplicit<
-            M = diffsol::NalgebraMat<f64>,
-            V = diffsol::NalgebraVec<f64>,
-            T = f64,
-            C = diffsol::NalgebraContext,
-        > + 'a,
+    Eqn: OdeEquationsImplicit<M = M, V = V, T = f64, C = C> + 'a,
 {
     fn to_end<'a, Eqn, S>(mut solver: S, t_end: f64) -> Vec<f64>
     where
-        Eqn: OdeEquationsImplicit<
-                M = diffsol::NalgebraMat<f64>,
-                V = diffsol::NalgebraVec<f64>,
-                T = f64,
-                C = diffsol::NalgebraContext,
-            > + 'a,
+        Eqn: OdeEquationsImplicit<M = M, V = V, T = f64, C = C> + 'a,
         S: OdeSolverMethod<'a, Eqn>,
     {
         diffsol_peer::drive(&mut solver, t_end, |_, _, _| {}).expect("diffsol solve");
