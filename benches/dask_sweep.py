@@ -8,12 +8,15 @@ timed):
 * local: ``pneuma.sweep(study, threads=2)`` (rayon, 2 threads);
 * dask: ``pneuma.distributed.sweep(study, client, chunk_size)`` on a
   ``LocalCluster(n_workers=2, threads_per_worker=1, processes=True)``,
-  each task on one rayon thread (``threads_per_task=1``).
+  each task on one rayon thread (``threads_per_task=1``); the chunk size
+  is the default (two chunks per worker thread) unless given.
+
+``--no-reuse`` turns the sharing of identical axis runs off on both sides.
 
 It checks that both give the same runs table, bit for bit, and prints the
 median wall times and their ratio.
 
-    python benches/dask_sweep.py [studies/grid-6561.toml] [--repeats 5] [--chunk-size 512]
+    python benches/dask_sweep.py [studies/grid-6561.toml] [--repeats 5] [--chunk-size N] [--no-reuse]
 """
 
 import argparse
@@ -38,27 +41,30 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("study", nargs="?", default=os.path.join(ROOT, "studies", "grid-6561.toml"))
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--chunk-size", type=int, default=512)
+    ap.add_argument("--chunk-size", type=int, default=None)
+    ap.add_argument("--no-reuse", action="store_true")
     args = ap.parse_args()
+    reuse = not args.no_reuse
 
     study = pneuma.Study.from_toml(args.study)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster, Client(cluster) as client:
         client.run(lambda: __import__("pneuma") and None)  # warm imports
-        pneuma.distributed.sweep(study, client, args.chunk_size, threads_per_task=1)
+        pneuma.distributed.sweep(study, client, args.chunk_size, threads_per_task=1, reuse=reuse)
         local_t, dask_t = [], []
         for _ in range(args.repeats):
-            t, local = timed(lambda: pneuma.sweep(study, threads=2))
+            t, local = timed(lambda: pneuma.sweep(study, threads=2, reuse=reuse))
             local_t.append(t)
             t, dist = timed(lambda: pneuma.distributed.sweep(
-                study, client, args.chunk_size, threads_per_task=1))
+                study, client, args.chunk_size, threads_per_task=1, reuse=reuse))
             dask_t.append(t)
         a, b = local.to_pandas(), dist.to_pandas()
-        same = a.equals(b)
+        same = a.equals(b) and local.rows == dist.rows
     lm, dm = statistics.median(local_t), statistics.median(dask_t)
     load = os.getloadavg()[0]
-    print(f"study {os.path.relpath(args.study, ROOT)}, {len(a)} runs, chunk size {args.chunk_size}, "
-          f"{args.repeats} repeats, load average {load:.2f}")
+    chunk = args.chunk_size or "default"
+    print(f"study {os.path.relpath(args.study, ROOT)}, {len(a)} runs, chunk size {chunk}, "
+          f"reuse {'on' if reuse else 'off'}, {args.repeats} repeats, load average {load:.2f}")
     print(f"local 2 threads: median {lm:.3f} s (min {min(local_t):.3f}, max {max(local_t):.3f})")
     print(f"dask 2 workers:  median {dm:.3f} s (min {min(dask_t):.3f}, max {max(dask_t):.3f})")
     print(f"dask / local = {dm / lm:.3f}; identical runs tables: {same}")

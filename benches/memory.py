@@ -3,14 +3,15 @@
 Runs `pneuma sweep` on studies/grid-729.toml and studies/grid-6561.toml,
 alternating, `--repeat` times each, and prints the median peak RSS (the
 kernel's ru_maxrss of the child), the median wall time and the ratio of the
-two grids' peaks (the target: the 6,561-run grid within 10 % of the 729-run
-one). Build the CLI first: `cargo build --release -p pneuma-cli`.
+two grids' peaks (the target: the 6,561-run grid within 15 % of the 729-run
+one), with the sharing of identical axis runs on (the default) and, with
+`--no-reuse`, off. Build the CLI first: `cargo build --release -p pneuma-cli`.
 
 The peak is measured by GNU time (`/usr/bin/time`, Debian package `time`):
 a child forked from Python inherits Python's own high-water mark in its
 ru_maxrss, which would hide the sweep's.
 
-    python benches/memory.py [--bin target/release/pneuma] [--threads 2] [--repeat 5]
+    python benches/memory.py [--bin target/release/pneuma] [--threads 2] [--repeat 5] [--no-reuse]
 """
 
 import argparse
@@ -27,12 +28,12 @@ GRIDS = ["grid-729", "grid-6561"]
 GNU_TIME = "/usr/bin/time"
 
 
-def run_once(binary: str, study: str, threads: int, out: str) -> tuple[float, float]:
+def run_once(binary: str, study: str, threads: int, out: str, reuse: bool) -> tuple[float, float]:
     """(peak RSS in MB, wall seconds) of one sweep."""
     report = out + ".time"
     cmd = [GNU_TIME, "-f", "%M %e", "-o", report, binary, "sweep",
            str(ROOT / "studies" / f"{study}.toml"), "--no-plots", "-q",
-           "--threads", str(threads), "--out", out]
+           "--threads", str(threads), "--out", out] + ([] if reuse else ["--no-reuse"])
     done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     if done.returncode != 0:
         raise SystemExit(f"{' '.join(cmd)} failed")
@@ -45,6 +46,7 @@ def main() -> None:
     ap.add_argument("--bin", default=str(ROOT / "target" / "release" / "pneuma"))
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--no-reuse", action="store_true")
     args = ap.parse_args()
     if not os.access(GNU_TIME, os.X_OK):
         raise SystemExit(f"{GNU_TIME} not found: install GNU time (apt install time)")
@@ -53,10 +55,11 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(args.repeat):
             for g in GRIDS:
-                m, s = run_once(args.bin, g, args.threads, os.path.join(tmp, g))
+                m, s = run_once(args.bin, g, args.threads, os.path.join(tmp, g), not args.no_reuse)
                 rss[g].append(m)
                 wall[g].append(s)
-    print(f"threads {args.threads}, {args.repeat} runs each, medians")
+    reuse = "off" if args.no_reuse else "on"
+    print(f"threads {args.threads}, reuse {reuse}, {args.repeat} runs each, medians")
     print("| grid | peak RSS (MB) | wall (s) |\n|---|---|---|")
     for g in GRIDS:
         print(f"| {g} | {statistics.median(rss[g]):.2f} | {statistics.median(wall[g]):.2f} |")

@@ -98,13 +98,28 @@ def simulate(
     dt: float = 1e-3,
     trajectory: bool = True,
 ) -> Simulation: ...
-def sweep(study: Study, threads: Optional[int] = None, check_full: bool = False) -> SweepResult: ...
-def run_chunk(study: Study, runs: Sequence[int], threads: Optional[int] = None) -> List[List[str]]: ...
+def sweep(
+    study: Study, threads: Optional[int] = None, check_full: bool = False, reuse: bool = True
+) -> SweepResult: ...
+def run_chunk(
+    study: Study, runs: Sequence[int], threads: Optional[int] = None, reuse: bool = True
+) -> List[List[str]]: ...
+def run_chunk_packed(
+    study: Study, runs: Sequence[int], threads: Optional[int] = None, reuse: bool = True
+) -> bytes: ...
 def finish_rows(
     study: Study,
     rows: Sequence[Sequence[str]],
     threads: Optional[int] = None,
     check_full: bool = False,
+    reuse: bool = True,
+) -> SweepResult: ...
+def finish_packed(
+    study: Study,
+    chunks: Sequence[bytes],
+    threads: Optional[int] = None,
+    check_full: bool = False,
+    reuse: bool = True,
 ) -> SweepResult: ...
 def analyze(
     design: str,

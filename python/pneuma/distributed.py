@@ -1,22 +1,36 @@
 """Sweeps over a ``dask.distributed`` cluster.
 
 The run numbers of a study are split into chunks; each chunk is one task
-in which a worker imports pneuma and runs the Rust engine on those runs
-(the study travels as its TOML text). The client gathers the runs.csv rows
-in run order and hands them to the Rust analysis, so the result equals
-``pneuma.sweep(study)`` on one machine.
+in which a worker runs the Rust engine on those runs. The study is sent to
+every worker once (``client.scatter``) and parsed there once; a chunk's
+records come back packed as bytes (every number as its bits, no text), and
+the client gathers them in run order straight into the Rust analysis, so
+the result equals ``pneuma.sweep(study)`` on one machine.
 
 dask is optional: ``pip install 'pneuma[distributed]'``.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any, List, Optional, Sequence
 
 from . import _pneuma
 from ._pneuma import Study, SweepResult
 
-__all__ = ["sweep", "chunks", "run_chunk", "sensitivity", "sensitivity_chunk", "optimize", "optimize_chunk"]
+__all__ = [
+    "sweep",
+    "chunks",
+    "run_chunk",
+    "sensitivity",
+    "sensitivity_chunk",
+    "optimize",
+    "optimize_chunk",
+]
+
+#: Chunks per worker thread when ``chunk_size`` is not given: few enough
+#: that per-task overhead is small, enough to even out the workers.
+CHUNKS_PER_THREAD = 2
 
 
 def chunks(runs: Sequence[int], chunk_size: int) -> List[List[int]]:
@@ -28,40 +42,52 @@ def chunks(runs: Sequence[int], chunk_size: int) -> List[List[int]]:
 
 
 def run_chunk(
-    study_toml: str, study_dir: str, runs: List[int], threads: Optional[int] = None
-) -> List[List[str]]:
-    """Worker side: parses the study and runs ``runs``; returns runs.csv rows."""
-    study = Study.from_toml_text(study_toml, study_dir)
-    return _pneuma.run_chunk(study, runs, threads)
+    study: Study, runs: List[int], threads: Optional[int] = None, reuse: bool = True
+) -> bytes:
+    """Worker side: runs ``runs`` of ``study``; returns their records
+    packed as bytes (``_pneuma.finish_packed`` reads them)."""
+    return _pneuma.run_chunk_packed(study, runs, threads, reuse)
+
+
+def default_chunk_size(runs: int, client: Any) -> int:
+    """``CHUNKS_PER_THREAD`` chunks for every worker thread of ``client``."""
+    threads = sum(client.nthreads().values()) or 1
+    return max(1, math.ceil(runs / (CHUNKS_PER_THREAD * threads)))
 
 
 def sweep(
     study: Study,
     client: Any,
-    chunk_size: int = 4,
+    chunk_size: Optional[int] = None,
     *,
     threads_per_task: Optional[int] = None,
     check_full: bool = False,
+    reuse: bool = True,
 ) -> SweepResult:
     """Runs ``study`` on the workers of ``client`` (a ``dask.distributed.Client``)
-    in chunks of ``chunk_size`` runs and analyses the gathered runs.
+    in chunks of ``chunk_size`` runs (default: two chunks per worker
+    thread) and analyses the gathered runs.
 
     ``threads_per_task`` sizes each task's rayon pool (default: all cores of
-    the worker). The confirmation run (and the full grid, when asked) run on
-    the client, as in a local sweep.
+    the worker). ``reuse=False`` simulates every axis in full (as
+    ``pneuma.sweep(..., reuse=False)``; the same results). The confirmation
+    run (and the full grid, when asked) run on the client, as in a local
+    sweep.
     """
     if not isinstance(study, Study):
         raise TypeError("study must be a pneuma.Study")
-    text, folder = study.toml, str(study.dir)
-    parts = chunks(study.run_numbers, chunk_size)
+    runs = study.run_numbers
+    size = chunk_size if chunk_size is not None else default_chunk_size(len(runs), client)
+    parts = chunks(runs, size)
+    # One copy of the study on each worker, parsed there once.
+    shared = client.scatter(study, broadcast=True, hash=False)
     futures = [
-        client.submit(run_chunk, text, folder, part, threads_per_task, pure=False)
+        client.submit(run_chunk, shared, part, threads_per_task, reuse, pure=False)
         for part in parts
     ]
-    # gather keeps the order of the futures, so rows come back in run order.
-    results = client.gather(futures)
-    rows = [row for chunk_rows in results for row in chunk_rows]
-    return _pneuma.finish_rows(study, rows, None, check_full)
+    # gather keeps the order of the futures, so the chunks come in run order.
+    packed = client.gather(futures)
+    return _pneuma.finish_packed(study, packed, None, check_full, reuse)
 
 
 def sensitivity_chunk(

@@ -5,14 +5,16 @@ use crate::errors::{Error, Result};
 use crate::studies::Study;
 use numpy::IntoPyArray;
 use pneuma_core::metric_info;
-use pneuma_doe::chunks;
-use pneuma_doe::outcome::Outcomes;
-use pneuma_doe::runner::RunRecord;
+use pneuma_core::simulate::{AxisCache, DEFAULT_REUSE_BUDGET};
+use pneuma_doe::chunks::{self, Gather};
+use pneuma_doe::columns::{Column, Columns};
+use pneuma_doe::runner::run_ordered_with;
 use pneuma_doe::store::{self, Cell};
 use pneuma_doe::study::Study as CoreStudy;
 use pneuma_doe::sweep::{finish, SweepResult};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::pybacked::PyBackedBytes;
+use pyo3::types::{PyBytes, PyDict, PyList};
 
 // ---------------------------------------------------------------- sweeps
 
@@ -32,13 +34,20 @@ pub(crate) struct PySweepResult {
     /// The content of analysis.json.
     #[pyo3(get)]
     analysis: Py<PyAny>,
-    /// The runs.csv rows as text (bit-exact numbers).
-    #[pyo3(get)]
-    rows: Py<PyList>,
+    /// The typed cells, from which `rows` is written on demand.
+    table: Columns,
 }
 
 #[pymethods]
 impl PySweepResult {
+    /// The runs.csv rows as text (bit-exact numbers), written anew on each
+    /// access from the typed cells.
+    #[getter]
+    pub(crate) fn rows<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let rows = (0..self.table.rows()).map(|i| self.table.row_text(i));
+        PyList::new(py, rows)
+    }
+
     /// `runs` as a pandas DataFrame (needs pandas).
     pub(crate) fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let kwargs = PyDict::new(py);
@@ -73,52 +82,72 @@ impl PySweepResult {
 
 pub(crate) fn sweep_output(
     py: Python<'_>,
-    study: &CoreStudy,
-    records: &[RunRecord],
+    table: Columns,
     result: &SweepResult,
 ) -> PyResult<PySweepResult> {
-    let header = store::header(study);
-    let cells: Vec<Vec<Cell>> = records
-        .iter()
-        .flat_map(|r| store::cells(study, r))
-        .collect();
     let runs = PyDict::new(py);
-    for (j, name) in header.iter().enumerate() {
-        let column = cells.iter().map(|r| &r[j]);
-        if TEXT_COLUMNS.contains(&name.as_str()) {
-            let texts: Vec<String> = column.map(Cell::text).collect();
-            runs.set_item(name, PyList::new(py, texts)?)?;
-        } else {
-            set_typed_column(py, &runs, name, column)?;
-        }
+    for (name, column) in table.iter() {
+        set_typed_column(py, &runs, name, column)?;
     }
-    let rows: Vec<Vec<String>> = cells
-        .iter()
-        .map(|r| r.iter().map(Cell::text).collect())
-        .collect();
     let analysis = serde_json::to_value(result).unwrap_or_default();
     Ok(PySweepResult {
-        columns: PyList::new(py, &header)?.unbind(),
+        columns: PyList::new(py, table.names())?.unbind(),
         runs: runs.unbind(),
         analysis: json_to_py(py, &analysis)?.unbind(),
-        rows: PyList::new(py, rows)?.unbind(),
+        table,
     })
 }
 
-/// One runs.csv column as a typed numpy array, from the typed cells (no
-/// number goes through text): int64 when every cell is a count with a
-/// value (run, noise, levels, solver counters), bool for a 0/1 flag metric
-/// with a value in every row, float64 otherwise (NaN where a cell is
-/// empty: a metric a run does not have, or any metric of a failed run).
-fn set_typed_column<'a>(
+/// One runs.csv column as a list of str (text columns) or a typed numpy
+/// array, from the typed cells (no number goes through text): int64 when
+/// every cell is a count with a value (run, noise, levels, solver
+/// counters), bool for a 0/1 flag metric with a value in every row,
+/// float64 otherwise (NaN where a cell is empty: a metric a run does not
+/// have, or any metric of a failed run).
+fn set_typed_column(
     py: Python<'_>,
     runs: &Bound<'_, PyDict>,
     name: &str,
-    cells: impl Iterator<Item = &'a Cell> + Clone,
+    column: Option<&Column>,
 ) -> PyResult<()> {
     let is_flag = metric_info(name).is_some_and(|m| m.is_flag());
+    let cells = match column {
+        Some(Column::Text(t)) => return runs.set_item(name, PyList::new(py, t)?),
+        Some(Column::Whole(v)) => {
+            if let Some(ints) = v.iter().map(|n| n.and_then(|n| i64::try_from(n).ok())).collect::<Option<Vec<i64>>>() {
+                return runs.set_item(name, ints.into_pyarray(py));
+            }
+            let reals: Vec<f64> = v.iter().map(|n| n.map_or(f64::NAN, |n| n as f64)).collect();
+            return runs.set_item(name, reals.into_pyarray(py));
+        }
+        Some(Column::Real(v)) => {
+            let flags: Option<Vec<bool>> = v
+                .iter()
+                .map(|x| x.filter(|x| *x == 0.0 || *x == 1.0).map(|x| x == 1.0))
+                .collect();
+            if let (true, Some(flags)) = (is_flag, flags) {
+                return runs.set_item(name, flags.into_pyarray(py));
+            }
+            let reals: Vec<f64> = v.iter().map(|x| x.unwrap_or(f64::NAN)).collect();
+            return runs.set_item(name, reals.into_pyarray(py));
+        }
+        Some(Column::Mixed(cells)) => cells.as_slice(),
+        None if TEXT_COLUMNS.contains(&name) => return runs.set_item(name, PyList::empty(py)),
+        None => &[],
+    };
+    set_mixed_column(py, runs, name, is_flag, cells)
+}
+
+/// [`set_typed_column`] for a column of cells of more than one kind.
+fn set_mixed_column(
+    py: Python<'_>,
+    runs: &Bound<'_, PyDict>,
+    name: &str,
+    is_flag: bool,
+    cells: &[Cell],
+) -> PyResult<()> {
     let flags: Option<Vec<bool>> = cells
-        .clone()
+        .iter()
         .map(|c| match c {
             Cell::Real(Some(x)) if *x == 0.0 || *x == 1.0 => Some(*x == 1.0),
             _ => None,
@@ -128,7 +157,7 @@ fn set_typed_column<'a>(
         return runs.set_item(name, values.into_pyarray(py));
     }
     let ints: Option<Vec<i64>> = cells
-        .clone()
+        .iter()
         .map(|c| match c {
             Cell::Whole(Some(n)) => i64::try_from(*n).ok(),
             _ => None,
@@ -138,6 +167,7 @@ fn set_typed_column<'a>(
         return runs.set_item(name, values.into_pyarray(py));
     }
     let values: Vec<f64> = cells
+        .iter()
         .map(|c| match c {
             Cell::Whole(n) => n.map_or(f64::NAN, |n| n as f64),
             Cell::Real(x) => x.unwrap_or(f64::NAN),
@@ -166,70 +196,128 @@ pub(crate) fn in_pool<T: Send>(
     })
 }
 
-/// The analysis of every run's record (in run order), keeping the records
-/// for the runs.csv columns.
-fn finish_records(
+/// The analysis of gathered runs (`reuse`: the full grid shares axis runs).
+fn finish_gathered(
     s: &CoreStudy,
-    records: Vec<RunRecord>,
+    gathered: Gather<'_>,
     full: bool,
-) -> Result<(Vec<RunRecord>, SweepResult)> {
-    let outcomes = Outcomes::from_records(s, &records);
-    Ok((records, finish(s, outcomes, 0, full)?))
+    reuse: bool,
+) -> Result<(Columns, SweepResult)> {
+    let (outcomes, table) = gathered.finish()?;
+    Ok((table, finish(s, outcomes, 0, full, reuse)?))
 }
 
 /// Runs every run of a study, then the analysis, the confirmation run and
 /// (when asked or when the study says `check_full`) the full grid, exactly
-/// as `pneuma sweep` does, without writing files.
+/// as `pneuma sweep` does, without writing files. Each record goes into
+/// the outcomes and columns as it is done (none is kept); `reuse=False`
+/// simulates every axis in full (`pneuma sweep --no-reuse`).
 #[pyfunction]
-#[pyo3(signature = (study, threads=None, check_full=false))]
+#[pyo3(signature = (study, threads=None, check_full=false, reuse=true))]
 pub(crate) fn sweep(
     py: Python<'_>,
     study: &Study,
     threads: Option<usize>,
     check_full: bool,
+    reuse: bool,
 ) -> PyResult<PySweepResult> {
     let s = study.inner.clone();
     let full = check_full || s.file.study.check_full;
-    let (records, result) = in_pool(py, threads, || {
-        finish_records(&s, chunks::run_all(&s), full)
+    let (table, result) = in_pool(py, threads, || {
+        let cache = reuse.then(|| AxisCache::new(DEFAULT_REUSE_BUDGET));
+        let mut gathered = Gather::new(&s);
+        let runs = 1..s.run_count() + 1;
+        run_ordered_with(&s, runs, |r| s.run_spec(r), cache.as_ref(), |rec| {
+            gathered.push(&rec)
+        })?;
+        finish_gathered(&s, gathered, full, reuse)
     })?;
-    sweep_output(py, &s, &records, &result)
+    sweep_output(py, table, &result)
 }
 
 /// Runs the given 1-based runs of a study (one chunk of a distributed
 /// sweep) and returns their runs.csv rows (text, bit-exact numbers).
 #[pyfunction]
-#[pyo3(signature = (study, runs, threads=None))]
+#[pyo3(signature = (study, runs, threads=None, reuse=true))]
 pub(crate) fn run_chunk(
     py: Python<'_>,
     study: &Study,
     runs: Vec<usize>,
     threads: Option<usize>,
+    reuse: bool,
 ) -> PyResult<Vec<Vec<String>>> {
     let s = study.inner.clone();
     let rows = in_pool(py, threads, || {
-        let recs: Vec<RunRecord> = chunks::run_subset(&s, &runs)?;
-        Ok(recs.iter().flat_map(|r| store::rows(&s, r)).collect())
+        let mut rows = Vec::with_capacity(runs.len());
+        chunks::for_each_in_subset(&s, &runs, reuse, |r| rows.extend(store::rows(&s, &r)))?;
+        Ok(rows)
     })?;
     Ok(rows)
+}
+
+/// Runs the given 1-based runs of a study (one chunk of a distributed
+/// sweep) and returns their records packed into bytes (every number as
+/// its bits; `finish_packed` reads them).
+#[pyfunction]
+#[pyo3(signature = (study, runs, threads=None, reuse=true))]
+pub(crate) fn run_chunk_packed<'py>(
+    py: Python<'py>,
+    study: &Study,
+    runs: Vec<usize>,
+    threads: Option<usize>,
+    reuse: bool,
+) -> PyResult<Bound<'py, PyBytes>> {
+    let s = study.inner.clone();
+    let bytes = in_pool(py, threads, || Ok(chunks::run_packed(&s, &runs, reuse)?))?;
+    Ok(PyBytes::new(py, &bytes))
+}
+
+/// The analysis of a sweep whose runs were computed elsewhere: `chunks`
+/// are the bytes of `run_chunk_packed`, in run order, covering every run
+/// once.
+#[pyfunction]
+#[pyo3(signature = (study, chunks, threads=None, check_full=false, reuse=true))]
+pub(crate) fn finish_packed(
+    py: Python<'_>,
+    study: &Study,
+    chunks: Vec<PyBackedBytes>,
+    threads: Option<usize>,
+    check_full: bool,
+    reuse: bool,
+) -> PyResult<PySweepResult> {
+    let s = study.inner.clone();
+    let full = check_full || s.file.study.check_full;
+    let (table, result) = in_pool(py, threads, || {
+        let mut gathered = Gather::new(&s);
+        for chunk in &chunks {
+            gathered.unpack(chunk)?;
+        }
+        finish_gathered(&s, gathered, full, reuse)
+    })?;
+    sweep_output(py, table, &result)
 }
 
 /// The analysis of a sweep whose runs were computed elsewhere: `rows` are
 /// runs.csv rows (as `run_chunk` returns them) covering every run once.
 #[pyfunction]
-#[pyo3(signature = (study, rows, threads=None, check_full=false))]
+#[pyo3(signature = (study, rows, threads=None, check_full=false, reuse=true))]
 pub(crate) fn finish_rows(
     py: Python<'_>,
     study: &Study,
     rows: Vec<Vec<String>>,
     threads: Option<usize>,
     check_full: bool,
+    reuse: bool,
 ) -> PyResult<PySweepResult> {
     let s = study.inner.clone();
     let full = check_full || s.file.study.check_full;
-    let (records, result) = in_pool(py, threads, || {
+    let (table, result) = in_pool(py, threads, || {
         let records = chunks::records_from_rows(&s, &rows)?;
-        finish_records(&s, chunks::complete_in_order(&s, records)?, full)
+        let mut gathered = Gather::new(&s);
+        for rec in chunks::complete_in_order(&s, records)? {
+            gathered.push(&rec)?;
+        }
+        finish_gathered(&s, gathered, full, reuse)
     })?;
-    sweep_output(py, &s, &records, &result)
+    sweep_output(py, table, &result)
 }

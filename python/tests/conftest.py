@@ -1,4 +1,5 @@
-"""Shared fixtures: the repository root and the release CLI binary."""
+"""Shared fixtures: the repository root, the release CLI binary and a
+two-worker dask LocalCluster client."""
 
 import os
 import shutil
@@ -40,3 +41,19 @@ def pneuma_bin():
             "or set PNEUMA_BIN (scripts/test-python does this)"
         )
     return b
+
+
+@pytest.fixture(scope="session")
+def dask_client():
+    """A ``dask.distributed`` client of a LocalCluster of two worker
+    processes with one thread each (skipped without dask)."""
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(
+        n_workers=2,
+        processes=True,
+        threads_per_worker=1,
+        dashboard_address=None,
+        host="127.0.0.1",
+        worker_dashboard_address=None,
+    ) as cluster, distributed.Client(cluster) as client:
+        yield client

@@ -1,3 +1,6 @@
+import math
+
+import numpy as np
 import pytest
 
 import pneuma
@@ -12,21 +15,63 @@ def test_chunks():
         pd_.chunks([1], 0)
 
 
-def test_local_cluster_equals_local_sweep(root):
+def assert_same_runs(a, b):
+    """Every column of two sweeps' runs tables equal bit for bit: numbers
+    by their bytes (so -0.0 and 0.0, or two NaN payloads, differ), text
+    cell by cell, and the runs.csv text rows too."""
+    assert a.columns == b.columns
+    for name in a.columns:
+        x, y = a.runs[name], b.runs[name]
+        assert type(x) is type(y), name
+        if isinstance(x, np.ndarray):
+            assert x.dtype == y.dtype and x.shape == y.shape, name
+            assert x.tobytes() == y.tobytes(), name
+        else:
+            assert x == y, name
+    assert a.rows == b.rows
+
+
+def test_local_cluster_equals_local_sweep(root, dask_client):
     study = pneuma.Study.from_toml(root / "studies" / "l9.toml")
     local = pneuma.sweep(study)
-    with distributed.LocalCluster(
-        n_workers=2,
-        processes=True,
-        threads_per_worker=1,
-        dashboard_address=None,
-        host="127.0.0.1",
-        worker_dashboard_address=None,
-    ) as cluster, distributed.Client(cluster) as client:
-        res = pd_.sweep(study, client, chunk_size=2, threads_per_task=1)
-    assert res.rows == local.rows
+    res = pd_.sweep(study, dask_client, chunk_size=2, threads_per_task=1)
+    assert_same_runs(res, local)
     assert res.analysis == local.analysis
-    assert res.columns == local.columns
+    # The default chunk size, and reuse off on both sides.
+    plain = pneuma.sweep(study, reuse=False)
+    assert_same_runs(plain, local)
+    off = pd_.sweep(study, dask_client, threads_per_task=1, reuse=False)
+    assert_same_runs(off, local)
+    assert off.analysis == local.analysis
+
+
+def test_full_grid_check_is_the_same_with_and_without_reuse(root):
+    study = pneuma.Study.from_toml(root / "studies" / "l9.toml")
+    on = pneuma.sweep(study, check_full=True)
+    off = pneuma.sweep(study, check_full=True, reuse=False)
+    assert on.analysis["full_check"]["runs"] == 81
+    assert on.analysis == off.analysis
+
+
+def test_default_chunk_size_gives_two_chunks_per_worker_thread(dask_client):
+    threads = sum(dask_client.nthreads().values())
+    assert threads == 2
+    assert pd_.default_chunk_size(6561, dask_client) == math.ceil(6561 / 4)
+    assert pd_.default_chunk_size(3, dask_client) == 1
+
+
+def test_packed_chunks_must_cover_every_run_in_order(root):
+    study = pneuma.Study.from_toml(root / "studies" / "l9.toml")
+    first = pneuma._pneuma.run_chunk_packed(study, [1, 2])
+    rest = pneuma._pneuma.run_chunk_packed(study, list(range(3, 10)))
+    whole = pneuma._pneuma.finish_packed(study, [first, rest])
+    assert_same_runs(whole, pneuma.sweep(study))
+    with pytest.raises(pneuma.ConfigError, match="missing"):
+        pneuma._pneuma.finish_packed(study, [first])
+    with pytest.raises(pneuma.ConfigError, match="run order"):
+        pneuma._pneuma.finish_packed(study, [first, first, rest])
+    with pytest.raises(pneuma.ConfigError, match="packed chunk"):
+        pneuma._pneuma.finish_packed(study, [b"\x07\x01"])
 
 
 def test_finish_rows_rejects_missing_runs(root):

@@ -127,23 +127,14 @@ def test_bad_input_names_the_key():
     assert e.value.key == "factor[0].max"
 
 
-def test_the_dask_path_writes_the_files_of_a_local_search(tmp_path):
+def test_the_dask_path_writes_the_files_of_a_local_search(tmp_path, dask_client):
     """The global stage on a 2-worker LocalCluster, the local stage as a
     resume of its rows: every file equals a local search's, byte for byte."""
-    distributed = pytest.importorskip("dask.distributed")
     import pneuma.distributed as pdist
 
     local_dir, dask_dir = tmp_path / "local", tmp_path / "dask"
     local = pneuma.optimize(SEARCH, threads=2, out=str(local_dir))
-    with distributed.LocalCluster(
-        n_workers=2,
-        processes=True,
-        threads_per_worker=1,
-        dashboard_address=None,
-        host="127.0.0.1",
-        worker_dashboard_address=None,
-    ) as cluster, distributed.Client(cluster) as client:
-        res = pdist.optimize(SEARCH, client, str(dask_dir), chunk_size=8, threads_per_task=1)
+    res = pdist.optimize(SEARCH, dask_client, str(dask_dir), chunk_size=8, threads_per_task=1)
     assert res.optimum == local.optimum
     names = ["evaluations.csv", "search.toml", "optimum.json", "report.md"]
     for name in names:

@@ -1,13 +1,20 @@
 //! Pieces of a sweep for embedders (the Python bindings, a distributed
 //! runner): run a chosen subset of a study's runs in the current rayon pool,
-//! and read runs.csv-style rows back into [`RunRecord`]s so that records
-//! computed elsewhere can be analysed: [`crate::outcome::Outcomes::from_records`]
-//! then [`crate::sweep::finish`].
+//! pack their records into bytes for the trip back ([`run_packed`]) and
+//! gather packed chunks into the outcomes and runs.csv columns of a whole
+//! sweep ([`Gather`]), without text and without holding every record; then
+//! [`crate::sweep::finish`]. Rows of text ([`records_from_rows`]) are read
+//! too.
 
-use crate::runner::{run_indexed, run_one_with, RunRecord};
+use crate::columns::Columns;
+use crate::outcome::Outcomes;
+use crate::runner::{run_indexed, run_one_with, RunRecord, SimRecord};
 use crate::store;
 use crate::study::Study;
 use pneuma_core::simulate::{AxisCache, DEFAULT_REUSE_BUDGET};
+use pneuma_core::{FailureKind, Status};
+use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// Why a chunk could not be run or read back.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -29,6 +36,17 @@ pub enum ChunkError {
         /// Why.
         reason: String,
     },
+    #[error("run {run} comes after run {after}: chunks must come in run order, each run once")]
+    /// A packed record that is not the next run.
+    OutOfOrder {
+        /// The run (1-based).
+        run: usize,
+        /// The run before it.
+        after: usize,
+    },
+    #[error("packed chunk: {0}")]
+    /// Bytes that are not a packed chunk of this study.
+    BadPack(String),
     #[error("run {run} is missing from the records")]
     /// A run has no row.
     MissingRun {
@@ -38,26 +56,43 @@ pub enum ChunkError {
 }
 
 /// Simulates the 1-based `runs` (any order, repeats allowed) in parallel in
-/// the current rayon pool (so `pool.install` chooses the threads) and returns
-/// their records in the order given. The sweep's runner and axis reuse
-/// ([`run_indexed`], a process-wide [`AxisCache`]): the same records, bit
-/// for bit, as a local sweep.
-pub fn run_subset(study: &Study, runs: &[usize]) -> Result<Vec<RunRecord>, ChunkError> {
+/// the current rayon pool (so `pool.install` chooses the threads) and calls
+/// `sink` with their records in the order given, each as soon as it and
+/// those before it are done ([`run_indexed`]). With `reuse`, identical axis
+/// runs are shared through a process-wide [`AxisCache`]: the same records,
+/// bit for bit, as a local sweep.
+pub fn for_each_in_subset(
+    study: &Study,
+    runs: &[usize],
+    reuse: bool,
+    mut sink: impl FnMut(RunRecord),
+) -> Result<(), ChunkError> {
     let n = study.run_count();
     if let Some(&r) = runs.iter().find(|&&r| r == 0 || r > n) {
         return Err(ChunkError::RunOutOfRange { run: r, runs: n });
     }
     let specs: Vec<_> = runs.iter().filter_map(|&r| study.run_spec(r)).collect();
-    let mut records = Vec::with_capacity(specs.len());
+    let cache = reuse.then(process_cache);
     let done: Result<(), std::convert::Infallible> = run_indexed(
         0..specs.len(),
-        |i| run_one_with(study, &specs[i], Some(process_cache())),
+        |i| run_one_with(study, &specs[i], cache),
         |_, rec| {
-            records.push(rec);
+            sink(rec);
             Ok(())
         },
     );
     let Ok(()) = done;
+    Ok(())
+}
+
+/// [`for_each_in_subset`], the records collected in the order given.
+pub fn run_subset(
+    study: &Study,
+    runs: &[usize],
+    reuse: bool,
+) -> Result<Vec<RunRecord>, ChunkError> {
+    let mut records = Vec::with_capacity(runs.len());
+    for_each_in_subset(study, runs, reuse, |rec| records.push(rec))?;
     Ok(records)
 }
 
@@ -71,9 +106,162 @@ fn process_cache() -> &'static AxisCache {
 }
 
 /// Every run of the study, in run order, in the current rayon pool.
-pub fn run_all(study: &Study) -> Vec<RunRecord> {
+pub fn run_all(study: &Study, reuse: bool) -> Vec<RunRecord> {
     let all: Vec<usize> = (1..=study.run_count()).collect();
-    run_subset(study, &all).unwrap_or_default()
+    run_subset(study, &all, reuse).unwrap_or_default()
+}
+
+/// The packed form of a simulation record: every number as its bits.
+#[derive(Serialize, Deserialize)]
+struct PackedSim<'a> {
+    condition: u64,
+    metrics: Cow<'a, [Option<f64>]>,
+    counters: [u64; 3],
+    /// 0 ok, 1 not settled, 2 failed, 3 failed on the wall clock.
+    status: u8,
+    reason: Cow<'a, str>,
+}
+
+impl<'a> PackedSim<'a> {
+    fn of(sim: &'a SimRecord) -> PackedSim<'a> {
+        let (status, reason) = match &sim.status {
+            Status::Ok => (0, ""),
+            Status::NotSettled => (1, ""),
+            Status::Failed { kind, reason } => (2 + u8::from(*kind == FailureKind::WallClock), reason.as_str()),
+        };
+        PackedSim {
+            condition: sim.condition as u64,
+            metrics: Cow::Borrowed(&sim.metrics),
+            counters: sim.counters,
+            status,
+            reason: Cow::Borrowed(reason),
+        }
+    }
+
+    fn into_record(self) -> Result<SimRecord, ChunkError> {
+        let kind = |kind| Status::Failed {
+            kind,
+            reason: self.reason.to_string(),
+        };
+        let status = match self.status {
+            0 => Status::Ok,
+            1 => Status::NotSettled,
+            2 => kind(FailureKind::Other),
+            3 => kind(FailureKind::WallClock),
+            s => return Err(ChunkError::BadPack(format!("status code {s}"))),
+        };
+        if self.metrics.len() != pneuma_core::METRICS.len() {
+            return Err(ChunkError::BadPack(format!(
+                "{} metrics, this build has {}",
+                self.metrics.len(),
+                pneuma_core::METRICS.len()
+            )));
+        }
+        Ok(SimRecord {
+            condition: self.condition as usize,
+            metrics: self.metrics.into_owned(),
+            counters: self.counters,
+            status,
+        })
+    }
+}
+
+/// Runs `runs` as [`for_each_in_subset`] does and packs their records,
+/// in the order given, into bytes that [`Gather::unpack`] reads back bit
+/// for bit (bincode; no number goes through text).
+pub fn run_packed(study: &Study, runs: &[usize], reuse: bool) -> Result<Vec<u8>, ChunkError> {
+    let mut out = Vec::new();
+    let mut failed = None;
+    for_each_in_subset(study, runs, reuse, |rec| {
+        let sims: Vec<PackedSim> = rec.sims.iter().map(PackedSim::of).collect();
+        if let Err(e) = bincode::serialize_into(&mut out, &(rec.run as u64, sims)) {
+            failed.get_or_insert(ChunkError::BadPack(e.to_string()));
+        }
+    })?;
+    failed.map_or(Ok(out), Err)
+}
+
+/// The outcomes (for the analysis) and the runs.csv columns of a sweep,
+/// gathered record by record in run order: from a local run
+/// ([`Gather::push`]) or from packed chunks ([`Gather::unpack`]). No
+/// record is kept once it is in.
+pub struct Gather<'s> {
+    study: &'s Study,
+    outcomes: Outcomes,
+    columns: Columns,
+    last_run: usize,
+}
+
+impl<'s> Gather<'s> {
+    /// Nothing gathered yet.
+    pub fn new(study: &'s Study) -> Gather<'s> {
+        Gather {
+            study,
+            outcomes: Outcomes::new(study),
+            columns: Columns::new(study),
+            last_run: 0,
+        }
+    }
+
+    /// Adds the next run's record (run order, each run once).
+    pub fn push(&mut self, rec: &RunRecord) -> Result<(), ChunkError> {
+        let conditions = self.study.noise_conditions.len();
+        if rec.run != self.last_run + 1 {
+            return Err(if rec.run > self.last_run + 1 {
+                ChunkError::MissingRun {
+                    run: self.last_run + 1,
+                }
+            } else {
+                ChunkError::OutOfOrder {
+                    run: rec.run,
+                    after: self.last_run,
+                }
+            });
+        }
+        if rec.sims.len() != conditions {
+            return Err(ChunkError::BadPack(format!(
+                "run {} has {} noise conditions, the study has {conditions}",
+                rec.run,
+                rec.sims.len()
+            )));
+        }
+        self.outcomes.push(self.study, rec);
+        self.columns.push(self.study, rec);
+        self.last_run = rec.run;
+        Ok(())
+    }
+
+    /// Adds the records of a chunk packed by [`run_packed`].
+    pub fn unpack(&mut self, bytes: &[u8]) -> Result<(), ChunkError> {
+        let mut rest = bytes;
+        while !rest.is_empty() {
+            let (run, sims): (u64, Vec<PackedSim>) = bincode::deserialize_from(&mut rest)
+                .map_err(|e| ChunkError::BadPack(e.to_string()))?;
+            let sims = sims
+                .into_iter()
+                .map(PackedSim::into_record)
+                .collect::<Result<_, _>>()?;
+            let run = usize::try_from(run).unwrap_or(usize::MAX);
+            if run == 0 || run > self.study.run_count() {
+                return Err(ChunkError::RunOutOfRange {
+                    run,
+                    runs: self.study.run_count(),
+                });
+            }
+            self.push(&RunRecord { run, sims })?;
+        }
+        Ok(())
+    }
+
+    /// The outcomes and columns of every run, or the first run missing.
+    pub fn finish(self) -> Result<(Outcomes, Columns), ChunkError> {
+        if self.last_run < self.study.run_count() {
+            return Err(ChunkError::MissingRun {
+                run: self.last_run + 1,
+            });
+        }
+        Ok((self.outcomes, self.columns))
+    }
 }
 
 /// Reads rows in the layout of [`crate::store::rows`] (no header) back into
@@ -156,18 +344,75 @@ levels = [0.1, 0.2]
     #[test]
     fn rows_round_trip_and_subsets_match() {
         let study = Study::from_toml(STUDY, std::path::Path::new(".")).unwrap();
-        let all = run_all(&study);
+        let all = run_all(&study, true);
         assert_eq!(all.len(), 4);
+        assert_eq!(run_all(&study, false), all);
         let text: Vec<Vec<String>> = all.iter().flat_map(|r| rows(&study, r)).collect();
         let back = records_from_rows(&study, &text).unwrap();
         assert_eq!(back, all);
-        let part = run_subset(&study, &[3, 1]).unwrap();
+        let part = run_subset(&study, &[3, 1], true).unwrap();
         assert_eq!(part[0], all[2]);
         assert_eq!(part[1], all[0]);
-        assert!(run_subset(&study, &[5]).is_err());
+        assert!(run_subset(&study, &[5], true).is_err());
         let merged = complete_in_order(&study, vec![all[3].clone(), all[0].clone()]);
         assert_eq!(merged, Err(ChunkError::MissingRun { run: 2 }));
         assert_eq!(complete_in_order(&study, back).unwrap(), all);
+    }
+
+    #[test]
+    fn packed_chunks_gather_into_the_columns_of_the_records() {
+        let study = Study::from_toml(STUDY, std::path::Path::new(".")).unwrap();
+        let all = run_all(&study, false);
+        let mut expected = Columns::new(&study);
+        all.iter().for_each(|r| expected.push(&study, r));
+        let mut g = Gather::new(&study);
+        g.unpack(&run_packed(&study, &[1, 2], true).unwrap()).unwrap();
+        g.unpack(&run_packed(&study, &[3, 4], false).unwrap()).unwrap();
+        let (outcomes, columns) = g.finish().unwrap();
+        assert_eq!(columns, expected);
+        assert_eq!(outcomes.runs(), 4);
+        let mut g = Gather::new(&study);
+        let second = run_packed(&study, &[2], true).unwrap();
+        assert_eq!(g.unpack(&second), Err(ChunkError::MissingRun { run: 1 }));
+        let mut g = Gather::new(&study);
+        let first = run_packed(&study, &[1], true).unwrap();
+        g.unpack(&first).unwrap();
+        let again = g.unpack(&first);
+        assert_eq!(again, Err(ChunkError::OutOfOrder { run: 1, after: 1 }));
+        assert_eq!(g.finish().err(), Some(ChunkError::MissingRun { run: 2 }));
+        let garbage = Gather::new(&study).unpack(&[7, 1, 2]);
+        assert!(matches!(garbage, Err(ChunkError::BadPack(_))), "{garbage:?}");
+    }
+
+    #[test]
+    fn every_status_packs_and_reads_back() {
+        use crate::runner::SimRecord;
+        let budget = pneuma_core::SimulationError::WallClockBudget { t: 0.1, limit: 1e-3 };
+        let mut ok = run_all(
+            &Study::from_toml(STUDY, std::path::Path::new(".")).unwrap(),
+            false,
+        )[0]
+        .sims[0]
+            .clone();
+        ok.metrics[0] = Some(-0.0);
+        let mut not_settled = ok.clone();
+        not_settled.status = Status::NotSettled;
+        let sims = [
+            ok,
+            not_settled,
+            SimRecord::failed(2, "solver failed: \"x\"".into()),
+            SimRecord {
+                status: Status::of_error(&budget),
+                ..SimRecord::failed(3, String::new())
+            },
+        ];
+        for sim in sims {
+            let bytes = bincode::serialize(&PackedSim::of(&sim)).unwrap();
+            let back: PackedSim = bincode::deserialize(&bytes).unwrap();
+            let back = back.into_record().unwrap();
+            assert_eq!(back, sim);
+            assert_eq!(back.metrics[0].map(f64::to_bits), sim.metrics[0].map(f64::to_bits));
+        }
     }
 
     #[test]

@@ -54,6 +54,7 @@
 pub mod analysis;
 pub mod base;
 pub mod chunks;
+pub mod columns;
 pub mod design;
 pub mod files;
 pub mod outcome;

@@ -173,19 +173,27 @@ pub fn run_ordered_with<E>(
     )
 }
 
+/// Finished results a helper of [`run_indexed`] may have waiting for the
+/// sink before it waits itself.
+pub const IN_FLIGHT_PER_HELPER: usize = 32;
+
 /// Runs `job(i)` for every `i` in `todo` in parallel and calls
 /// `sink(i, result)` in increasing `i`, each as soon as it and all earlier
 /// ones are done. A sink error stops the work: no new job starts, and the
 /// error is returned. The order of results, and so everything a sink
 /// writes, does not depend on the number of threads.
 ///
-/// The jobs run on the rayon pool of the calling thread: the global pool,
-/// or the pool of a `ThreadPool::install` around the call. Each worker
-/// takes the next index from a shared counter, so jobs finish roughly in
-/// order and only about one result per thread waits for an earlier one:
-/// memory does not grow with the number of jobs. The calling thread
-/// delivers to the sink; when it is itself one of the pool's workers it
-/// also works, between deliveries.
+/// The jobs run on the rayon pool of the calling thread (the global pool,
+/// or the pool of a `ThreadPool::install` around the call), `N` threads
+/// in all: the calling thread delivers to the sink and works between
+/// deliveries, and `N - 1` of the pool's workers help. So one thread is
+/// one busy thread, the sink's share included, and the sink is never a
+/// thread that competes with `N` workers for the cores. Each worker takes
+/// the next index from a shared counter, so jobs finish roughly in order;
+/// the helpers' finished results wait in a channel of at most
+/// [`IN_FLIGHT_PER_HELPER`] per helper (a helper waits when it is full),
+/// so memory does not grow with the number of jobs even when the sink is
+/// slower than the jobs.
 pub fn run_indexed<R: Send, E>(
     todo: std::ops::Range<usize>,
     job: impl Fn(usize) -> R + Sync,
@@ -204,9 +212,8 @@ pub fn run_indexed<R: Send, E>(
         (i < len).then(|| (i, job(start + i)))
     };
     let take = &take;
-    let caller_works = rayon::current_thread_index().is_some();
-    let helpers = rayon::current_num_threads() - usize::from(caller_works);
-    let (tx, rx) = mpsc::channel::<(usize, R)>();
+    let helpers = rayon::current_num_threads().saturating_sub(1);
+    let (tx, rx) = mpsc::sync_channel::<(usize, R)>(IN_FLIGHT_PER_HELPER * helpers);
     rayon::in_place_scope(|scope| {
         for _ in 0..helpers {
             let tx = tx.clone();
@@ -223,26 +230,11 @@ pub fn run_indexed<R: Send, E>(
         let mut pending = BTreeMap::new();
         let mut next = 0;
         while next < len {
-            let arrived = match rx.try_recv() {
-                Ok(m) => Some(m),
-                // All helpers are gone: what is left is the caller's.
-                Err(mpsc::TryRecvError::Disconnected) if !caller_works => break,
-                Err(_) if caller_works => take(),
-                Err(_) => rx.recv().ok(),
-            };
-            match arrived {
-                Some((i, r)) => {
-                    pending.insert(i, r);
-                }
-                // Nothing left to take: wait for the helpers' last jobs.
-                None if caller_works => match rx.recv() {
-                    Ok((i, r)) => {
-                        pending.insert(i, r);
-                    }
-                    Err(_) => break,
-                },
-                None => break,
-            }
+            // A helper's result, else a job of the caller's own, else
+            // (nothing left to take) the helpers' last jobs.
+            let arrived = rx.try_recv().ok().or_else(take).or_else(|| rx.recv().ok());
+            let Some((i, r)) = arrived else { break };
+            pending.insert(i, r);
             while let Some(r) = pending.remove(&next) {
                 if let Err(e) = sink(start + next, r) {
                     stop.store(true, Ordering::Relaxed);

@@ -6,9 +6,10 @@ use super::{check_sn_domain, SweepError};
 use crate::analysis::sn_ratio;
 use crate::design::Design;
 use crate::outcome::{Outcomes, StatusKind};
-use crate::runner::run_ordered;
+use crate::runner::run_ordered_with;
 use crate::study::{RunSpec, Study};
 use crate::taguchi::Analysis;
+use pneuma_core::simulate::AxisCache;
 use serde::Serialize;
 
 /// The full grid of the factors' levels, and what it says about the array.
@@ -36,19 +37,21 @@ pub struct FullCheck {
 }
 
 /// Simulates every level combination of `grid` (in parallel) and ranks
-/// them by S/N against analysis `a`'s optimum.
+/// them by S/N against analysis `a`'s optimum, sharing axis runs through
+/// `cache` (None: no reuse).
 pub(crate) fn full_grid(
     study: &Study,
     grid: &Design,
     a: &Analysis,
     tol: f64,
     design_outcomes: &Outcomes,
+    cache: Option<&AxisCache>,
 ) -> Result<FullCheck, SweepError> {
     let simulated;
     let outcomes = if is_the_design(study, grid, design_outcomes) {
         design_outcomes
     } else {
-        simulated = simulate_grid(study, grid);
+        simulated = simulate_grid(study, grid, cache);
         &simulated
     };
     check_sn_domain(study, outcomes, "--check-full: the full grid's")?;
@@ -65,7 +68,7 @@ fn is_the_design(study: &Study, grid: &Design, outcomes: &Outcomes) -> bool {
 }
 
 /// The outcomes of every design of the grid, in grid order.
-fn simulate_grid(study: &Study, grid: &Design) -> Outcomes {
+fn simulate_grid(study: &Study, grid: &Design, cache: Option<&AxisCache>) -> Outcomes {
     let mut out = Outcomes::with_runs(study, grid.n_runs());
     let spec_of = |r: usize| {
         grid.run(r - 1).map(|row| RunSpec {
@@ -75,10 +78,11 @@ fn simulate_grid(study: &Study, grid: &Design) -> Outcomes {
         })
     };
     // The sink cannot fail.
-    let _ = run_ordered(
+    let _ = run_ordered_with(
         study,
         1..grid.n_runs() + 1,
         spec_of,
+        cache,
         |rec| -> Result<(), ()> {
             out.push(study, &rec);
             Ok(())

@@ -104,7 +104,8 @@ pub struct SweepOptions {
     pub check_full: bool,
     /// Share one simulation among runs whose axes are identical (uncoupled
     /// profiles; the same results bit for bit). Off for benchmarks of
-    /// integration throughput (`pneuma sweep --no-reuse`).
+    /// integration throughput (`pneuma sweep --no-reuse`). The full grid's
+    /// runs share the sweep's cache.
     pub reuse: bool,
 }
 
@@ -167,7 +168,7 @@ pub fn sweep(
         },
     )?;
     writer.sync()?;
-    finish_with_grid(study, outcomes, resumed_runs, grid.as_ref())
+    finish_with_grid(study, outcomes, resumed_runs, grid.as_ref(), cache.as_ref())
 }
 
 /// Reads back the complete runs of `runs_path` into `outcomes` (verified
@@ -209,15 +210,18 @@ fn full_grid_design(study: &Study) -> Result<design::Design, SweepError> {
     design::full_factorial(&counts).map_err(SweepError::FullGrid)
 }
 
-/// Analysis, confirmation and full check from the outcomes of every run.
+/// Analysis, confirmation and full check from the outcomes of every run;
+/// `reuse` as [`SweepOptions::reuse`], for the full grid's runs.
 pub fn finish(
     study: &Study,
     outcomes: Outcomes,
     resumed_runs: usize,
     check_full: bool,
+    reuse: bool,
 ) -> Result<SweepResult, SweepError> {
     let grid = check_full.then(|| full_grid_design(study)).transpose()?;
-    finish_with_grid(study, outcomes, resumed_runs, grid.as_ref())
+    let cache = (reuse && grid.is_some()).then(|| AxisCache::new(DEFAULT_REUSE_BUDGET));
+    finish_with_grid(study, outcomes, resumed_runs, grid.as_ref(), cache.as_ref())
 }
 
 fn finish_with_grid(
@@ -225,6 +229,7 @@ fn finish_with_grid(
     outcomes: Outcomes,
     resumed_runs: usize,
     grid: Option<&design::Design>,
+    cache: Option<&AxisCache>,
 ) -> Result<SweepResult, SweepError> {
     check_sn_domain(study, &outcomes, "the study's")?;
     if study.design.is_some() {
@@ -235,7 +240,9 @@ fn finish_with_grid(
     let analysis = analyse(study, &outcomes)?;
     let confirmation = analysis.as_ref().map(|a| confirmation::confirm(study, a));
     let full_check = match (&analysis, grid) {
-        (Some(a), Some(grid)) => Some(full_grid::full_grid(study, grid, a, tol, &outcomes)?),
+        (Some(a), Some(grid)) => Some(full_grid::full_grid(
+            study, grid, a, tol, &outcomes, cache,
+        )?),
         _ => None,
     };
     Ok(SweepResult {
