@@ -173,9 +173,11 @@ pub fn run_ordered_with<E>(
     )
 }
 
-/// Finished results a helper of [`run_indexed`] may have waiting for the
-/// sink before it waits itself.
-pub const IN_FLIGHT_PER_HELPER: usize = 32;
+/// Results of [`run_indexed`] that may be done and not yet delivered, per
+/// thread: enough to keep the threads busy through a sink's pause (an
+/// fsync of runs.csv, about 1 ms, is some 50 reused runs) or a slow job
+/// that later ones must wait for; a few hundred kB at most.
+pub const WAITING_PER_THREAD: usize = 64;
 
 /// Runs `job(i)` for every `i` in `todo` in parallel and calls
 /// `sink(i, result)` in increasing `i`, each as soon as it and all earlier
@@ -188,41 +190,56 @@ pub const IN_FLIGHT_PER_HELPER: usize = 32;
 /// in all: the calling thread delivers to the sink and works between
 /// deliveries, and `N - 1` of the pool's workers help. So one thread is
 /// one busy thread, the sink's share included, and the sink is never a
-/// thread that competes with `N` workers for the cores. Each worker takes
-/// the next index from a shared counter, so jobs finish roughly in order;
-/// the helpers' finished results wait in a channel of at most
-/// [`IN_FLIGHT_PER_HELPER`] per helper (a helper waits when it is full),
-/// so memory does not grow with the number of jobs even when the sink is
-/// slower than the jobs.
+/// thread that competes with `N` workers for the cores. Each thread takes
+/// the next index from a shared counter, so jobs finish roughly in order,
+/// and no job starts more than [`WAITING_PER_THREAD`] x `N` indices ahead
+/// of the last one delivered (a helper waits, running other work of the
+/// pool meanwhile): memory does not grow with the number of jobs, even
+/// when the sink is slower than the jobs.
 pub fn run_indexed<R: Send, E>(
     todo: std::ops::Range<usize>,
     job: impl Fn(usize) -> R + Sync,
     mut sink: impl FnMut(usize, R) -> Result<(), E>,
 ) -> Result<(), E> {
     let next_job = AtomicUsize::new(0);
+    let delivered = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
     let start = todo.start;
     let len = todo.len();
-    // Takes the next job, if any is left and the work goes on.
+    let threads = rayon::current_num_threads().max(1);
+    let window = WAITING_PER_THREAD * threads;
+    // Takes the next job, if any is left, the work goes on and the
+    // window of undelivered results has room.
     let take = || {
-        if stop.load(Ordering::Relaxed) {
-            return None;
+        let i = next_job.load(Ordering::Relaxed);
+        if stop.load(Ordering::Relaxed) || i >= len {
+            return Take::Done;
+        }
+        if i >= delivered.load(Ordering::Acquire) + window {
+            return Take::Wait;
         }
         let i = next_job.fetch_add(1, Ordering::Relaxed);
-        (i < len).then(|| (i, job(start + i)))
+        if i < len {
+            Take::Job(i, job(start + i))
+        } else {
+            Take::Done
+        }
     };
     let take = &take;
-    let helpers = rayon::current_num_threads().saturating_sub(1);
-    let (tx, rx) = mpsc::sync_channel::<(usize, R)>(IN_FLIGHT_PER_HELPER * helpers);
+    let (tx, rx) = mpsc::channel::<(usize, R)>();
     rayon::in_place_scope(|scope| {
-        for _ in 0..helpers {
+        for _ in 1..threads {
             let tx = tx.clone();
-            scope.spawn(move |_| {
-                while let Some(done) = take() {
+            scope.spawn(move |_| loop {
+                match take() {
                     // The receiver only disappears after a sink error.
-                    if tx.send(done).is_err() {
-                        break;
+                    Take::Job(i, r) => {
+                        if tx.send((i, r)).is_err() {
+                            break;
+                        }
                     }
+                    Take::Wait => wait_for_room(),
+                    Take::Done => break,
                 }
             });
         }
@@ -230,9 +247,15 @@ pub fn run_indexed<R: Send, E>(
         let mut pending = BTreeMap::new();
         let mut next = 0;
         while next < len {
-            // A helper's result, else a job of the caller's own, else
-            // (nothing left to take) the helpers' last jobs.
-            let arrived = rx.try_recv().ok().or_else(take).or_else(|| rx.recv().ok());
+            // A helper's result, else a job of the caller's own, else (none
+            // to take now) a helper's next result.
+            let arrived = match rx.try_recv() {
+                Ok(m) => Some(m),
+                Err(_) => match take() {
+                    Take::Job(i, r) => Some((i, r)),
+                    Take::Wait | Take::Done => rx.recv().ok(),
+                },
+            };
             let Some((i, r)) = arrived else { break };
             pending.insert(i, r);
             while let Some(r) = pending.remove(&next) {
@@ -241,10 +264,30 @@ pub fn run_indexed<R: Send, E>(
                     return Err(e);
                 }
                 next += 1;
+                delivered.store(next, Ordering::Release);
             }
         }
         Ok(())
     })
+}
+
+/// What a thread of [`run_indexed`] gets when it asks for work.
+enum Take<R> {
+    /// Job `i` done, with its result.
+    Job(usize, R),
+    /// The window of undelivered results is full: wait for the sink.
+    Wait,
+    /// No job is left (or a sink error stopped the work).
+    Done,
+}
+
+/// A helper's pause while the window is full: another task of the pool
+/// if one is waiting (a job's own parallel work is never stuck behind the
+/// window), else a short sleep.
+fn wait_for_room() {
+    if rayon::yield_now() != Some(rayon::Yield::Executed) {
+        std::thread::sleep(std::time::Duration::from_micros(50));
+    }
 }
 
 /// The record of a run number that names no run: failed at every condition.
@@ -314,6 +357,59 @@ levels = [1.0, 2.0, 3.0]
                 assert_eq!(seen, (2..10).collect::<Vec<_>>(), "{threads} {inside}");
             }
         }
+    }
+
+    #[test]
+    fn results_waiting_for_a_slow_sink_stay_bounded_and_nesting_works() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let finished = AtomicUsize::new(0);
+        let jobs = 3000;
+        let mut delivered = 0;
+        let mut worst = 0;
+        // Jobs far faster than the sink: without a bound, most of them
+        // would wait at once.
+        pool.install(|| {
+            run_indexed(
+                0..jobs,
+                |_| finished.fetch_add(1, Ordering::SeqCst),
+                |_, _| {
+                    delivered += 1;
+                    worst = worst.max(finished.load(Ordering::SeqCst) - delivered);
+                    std::thread::sleep(std::time::Duration::from_micros(20));
+                    Ok::<(), ()>(())
+                },
+            )
+        })
+        .unwrap();
+        assert_eq!(delivered, jobs);
+        // The window, and one job in the hands of each thread.
+        assert!(worst <= 3 * WAITING_PER_THREAD + 3, "{worst} waiting");
+        // A job that runs its own ordered work on the same pool.
+        let sums: Vec<usize> = pool.install(|| {
+            let mut sums = Vec::new();
+            run_indexed(
+                0..40,
+                |i| {
+                    let mut inner = 0;
+                    run_indexed(0..50, |k| k * i, |_, v| {
+                        inner += v;
+                        Ok::<(), ()>(())
+                    })
+                    .unwrap();
+                    inner
+                },
+                |_, v| {
+                    sums.push(v);
+                    Ok::<(), ()>(())
+                },
+            )
+            .unwrap();
+            sums
+        });
+        assert_eq!(sums, (0..40).map(|i| 1225 * i).collect::<Vec<_>>());
     }
 
     #[test]
