@@ -174,10 +174,11 @@ pub fn run_ordered_with<E>(
 }
 
 /// Results of [`run_indexed`] that may be done and not yet delivered, per
-/// thread: enough to keep the threads busy through a sink's pause (an
-/// fsync of runs.csv, about 1 ms, is some 50 reused runs) or a slow job
-/// that later ones must wait for; a few hundred kB at most.
-pub const WAITING_PER_THREAD: usize = 64;
+/// thread: enough to keep the threads busy through a pause of the sink (an
+/// fsync of runs.csv, or a time slice lost to another process: a few ms,
+/// some 100 reused runs) or a slow job that later ones wait for; about
+/// 100 kB per thread for sweep records.
+pub const WAITING_PER_THREAD: usize = 128;
 
 /// Runs `job(i)` for every `i` in `todo` in parallel and calls
 /// `sink(i, result)` in increasing `i`, each as soon as it and all earlier
