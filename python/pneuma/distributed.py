@@ -1,11 +1,12 @@
 """Sweeps over a ``dask.distributed`` cluster.
 
 The run numbers of a study are split into chunks; each chunk is one task
-in which a worker runs the Rust engine on those runs. The study is sent to
-every worker once (``client.scatter``) and parsed there once; a chunk's
-records come back packed as bytes (every number as its bits, no text), and
-the client gathers them in run order straight into the Rust analysis, so
-the result equals ``pneuma.sweep(study)`` on one machine.
+in which a worker runs the Rust engine on those runs. The study travels as
+its TOML text (a few kB) and each worker parses it once (a broadcast
+``client.scatter`` costs more than the text); a chunk's records come back
+packed as bytes (every number as its bits, no text), and the client
+gathers them in run order straight into the Rust analysis, so the result
+equals ``pneuma.sweep(study)`` on one machine.
 
 dask is optional: ``pip install 'pneuma[distributed]'``.
 """
@@ -13,7 +14,8 @@ dask is optional: ``pip install 'pneuma[distributed]'``.
 from __future__ import annotations
 
 import math
-from typing import Any, List, Optional, Sequence
+from collections import OrderedDict
+from typing import Any, List, Optional, Sequence, Tuple
 
 from . import _pneuma
 from ._pneuma import Study, SweepResult
@@ -41,12 +43,37 @@ def chunks(runs: Sequence[int], chunk_size: int) -> List[List[int]]:
     return [runs[i : i + chunk_size] for i in range(0, len(runs), chunk_size)]
 
 
+#: Studies a worker keeps parsed, most recently used last (parsing a large
+#: grid's study takes milliseconds; its text is what travels).
+_PARSED: "OrderedDict[Tuple[str, str], Study]" = OrderedDict()
+_PARSED_KEEP = 4
+
+
+def _parsed(study_toml: str, study_dir: str) -> Study:
+    """The study of this text and folder, parsed once per worker process."""
+    key = (study_toml, study_dir)
+    study = _PARSED.get(key)
+    if study is None:
+        study = Study.from_toml_text(study_toml, study_dir)
+        _PARSED[key] = study
+        while len(_PARSED) > _PARSED_KEEP:
+            _PARSED.popitem(last=False)
+    else:
+        _PARSED.move_to_end(key)
+    return study
+
+
 def run_chunk(
-    study: Study, runs: List[int], threads: Optional[int] = None, reuse: bool = True
+    study_toml: str,
+    study_dir: str,
+    runs: List[int],
+    threads: Optional[int] = None,
+    reuse: bool = True,
 ) -> bytes:
-    """Worker side: runs ``runs`` of ``study``; returns their records
-    packed as bytes (``_pneuma.finish_packed`` reads them)."""
-    return _pneuma.run_chunk_packed(study, runs, threads, reuse)
+    """Worker side: runs ``runs`` of the study (parsed once per worker);
+    returns their records packed as bytes (``_pneuma.finish_packed`` reads
+    them)."""
+    return _pneuma.run_chunk_packed(_parsed(study_toml, study_dir), runs, threads, reuse)
 
 
 def default_chunk_size(runs: int, client: Any) -> int:
@@ -79,10 +106,9 @@ def sweep(
     runs = study.run_numbers
     size = chunk_size if chunk_size is not None else default_chunk_size(len(runs), client)
     parts = chunks(runs, size)
-    # One copy of the study on each worker, parsed there once.
-    shared = client.scatter(study, broadcast=True, hash=False)
+    text, folder = study.toml, str(study.dir)
     futures = [
-        client.submit(run_chunk, shared, part, threads_per_task, reuse, pure=False)
+        client.submit(run_chunk, text, folder, part, threads_per_task, reuse, pure=False)
         for part in parts
     ]
     # gather keeps the order of the futures, so the chunks come in run order.

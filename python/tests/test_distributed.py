@@ -53,6 +53,15 @@ def test_full_grid_check_is_the_same_with_and_without_reuse(root):
     assert on.analysis == off.analysis
 
 
+def test_a_worker_parses_a_study_once(root):
+    study = pneuma.Study.from_toml(root / "studies" / "l9.toml")
+    text, folder = study.toml, str(study.dir)
+    first = pd_._parsed(text, folder)
+    assert pd_._parsed(text, folder) is first
+    packed = pd_.run_chunk(text, folder, list(range(1, 10)))
+    assert_same_runs(pneuma._pneuma.finish_packed(study, [packed]), pneuma.sweep(study))
+
+
 def test_default_chunk_size_gives_two_chunks_per_worker_thread(dask_client):
     threads = sum(dask_client.nthreads().values())
     assert threads == 2
