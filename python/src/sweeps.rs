@@ -114,7 +114,11 @@ fn set_typed_column(
     let cells = match column {
         Some(Column::Text(t)) => return runs.set_item(name, PyList::new(py, t)?),
         Some(Column::Whole(v)) => {
-            if let Some(ints) = v.iter().map(|n| n.and_then(|n| i64::try_from(n).ok())).collect::<Option<Vec<i64>>>() {
+            if let Some(ints) = v
+                .iter()
+                .map(|n| n.and_then(|n| i64::try_from(n).ok()))
+                .collect::<Option<Vec<i64>>>()
+            {
                 return runs.set_item(name, ints.into_pyarray(py));
             }
             let reals: Vec<f64> = v.iter().map(|n| n.map_or(f64::NAN, |n| n as f64)).collect();
@@ -227,9 +231,13 @@ pub(crate) fn sweep(
         let cache = reuse.then(|| AxisCache::new(DEFAULT_REUSE_BUDGET));
         let mut gathered = Gather::new(&s);
         let runs = 1..s.run_count() + 1;
-        run_ordered_with(&s, runs, |r| s.run_spec(r), cache.as_ref(), |rec| {
-            gathered.push(&rec)
-        })?;
+        run_ordered_with(
+            &s,
+            runs,
+            |r| s.run_spec(r),
+            cache.as_ref(),
+            |rec| gathered.push(&rec),
+        )?;
         finish_gathered(&s, gathered, full, reuse)
     })?;
     sweep_output(py, table, &result)

@@ -127,7 +127,10 @@ impl<'a> PackedSim<'a> {
         let (status, reason) = match &sim.status {
             Status::Ok => (0, ""),
             Status::NotSettled => (1, ""),
-            Status::Failed { kind, reason } => (2 + u8::from(*kind == FailureKind::WallClock), reason.as_str()),
+            Status::Failed { kind, reason } => (
+                2 + u8::from(*kind == FailureKind::WallClock),
+                reason.as_str(),
+            ),
         };
         PackedSim {
             condition: sim.condition as u64,
@@ -366,8 +369,10 @@ levels = [0.1, 0.2]
         let mut expected = Columns::new(&study);
         all.iter().for_each(|r| expected.push(&study, r));
         let mut g = Gather::new(&study);
-        g.unpack(&run_packed(&study, &[1, 2], true).unwrap()).unwrap();
-        g.unpack(&run_packed(&study, &[3, 4], false).unwrap()).unwrap();
+        g.unpack(&run_packed(&study, &[1, 2], true).unwrap())
+            .unwrap();
+        g.unpack(&run_packed(&study, &[3, 4], false).unwrap())
+            .unwrap();
         let (outcomes, columns) = g.finish().unwrap();
         assert_eq!(columns, expected);
         assert_eq!(outcomes.runs(), 4);
@@ -381,13 +386,19 @@ levels = [0.1, 0.2]
         assert_eq!(again, Err(ChunkError::OutOfOrder { run: 1, after: 1 }));
         assert_eq!(g.finish().err(), Some(ChunkError::MissingRun { run: 2 }));
         let garbage = Gather::new(&study).unpack(&[7, 1, 2]);
-        assert!(matches!(garbage, Err(ChunkError::BadPack(_))), "{garbage:?}");
+        assert!(
+            matches!(garbage, Err(ChunkError::BadPack(_))),
+            "{garbage:?}"
+        );
     }
 
     #[test]
     fn every_status_packs_and_reads_back() {
         use crate::runner::SimRecord;
-        let budget = pneuma_core::SimulationError::WallClockBudget { t: 0.1, limit: 1e-3 };
+        let budget = pneuma_core::SimulationError::WallClockBudget {
+            t: 0.1,
+            limit: 1e-3,
+        };
         let mut ok = run_all(
             &Study::from_toml(STUDY, std::path::Path::new(".")).unwrap(),
             false,
@@ -411,7 +422,10 @@ levels = [0.1, 0.2]
             let back: PackedSim = bincode::deserialize(&bytes).unwrap();
             let back = back.into_record().unwrap();
             assert_eq!(back, sim);
-            assert_eq!(back.metrics[0].map(f64::to_bits), sim.metrics[0].map(f64::to_bits));
+            assert_eq!(
+                back.metrics[0].map(f64::to_bits),
+                sim.metrics[0].map(f64::to_bits)
+            );
         }
     }
 

@@ -168,7 +168,10 @@ levels = [0.1, 0.2]
         }
         let (name, run) = cols.iter().next().unwrap();
         assert_eq!(name, "run");
-        assert_eq!(run, Some(&Column::Whole(vec![Some(1), Some(2), Some(3), Some(4)])));
+        assert_eq!(
+            run,
+            Some(&Column::Whole(vec![Some(1), Some(2), Some(3), Some(4)]))
+        );
         let mut c = Column::Whole(vec![Some(3)]);
         c.push(Cell::Real(Some(0.5)));
         assert_eq!(

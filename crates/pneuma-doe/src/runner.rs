@@ -395,10 +395,14 @@ levels = [1.0, 2.0, 3.0]
                 0..40,
                 |i| {
                     let mut inner = 0;
-                    run_indexed(0..50, |k| k * i, |_, v| {
-                        inner += v;
-                        Ok::<(), ()>(())
-                    })
+                    run_indexed(
+                        0..50,
+                        |k| k * i,
+                        |_, v| {
+                            inner += v;
+                            Ok::<(), ()>(())
+                        },
+                    )
                     .unwrap();
                     inner
                 },

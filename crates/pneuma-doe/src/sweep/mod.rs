@@ -240,9 +240,7 @@ fn finish_with_grid(
     let analysis = analyse(study, &outcomes)?;
     let confirmation = analysis.as_ref().map(|a| confirmation::confirm(study, a));
     let full_check = match (&analysis, grid) {
-        (Some(a), Some(grid)) => Some(full_grid::full_grid(
-            study, grid, a, tol, &outcomes, cache,
-        )?),
+        (Some(a), Some(grid)) => Some(full_grid::full_grid(study, grid, a, tol, &outcomes, cache)?),
         _ => None,
     };
     Ok(SweepResult {
