@@ -1,22 +1,38 @@
 """Sweeps over a ``dask.distributed`` cluster.
 
 The run numbers of a study are split into chunks; each chunk is one task
-in which a worker imports pneuma and runs the Rust engine on those runs
-(the study travels as its TOML text). The client gathers the runs.csv rows
-in run order and hands them to the Rust analysis, so the result equals
-``pneuma.sweep(study)`` on one machine.
+in which a worker runs the Rust engine on those runs. The study travels as
+its TOML text (a few kB) and each worker parses it once (a broadcast
+``client.scatter`` costs more than the text); a chunk's records come back
+packed as bytes (every number as its bits, no text), and the client
+gathers them in run order straight into the Rust analysis, so the result
+equals ``pneuma.sweep(study)`` on one machine.
 
 dask is optional: ``pip install 'pneuma[distributed]'``.
 """
 
 from __future__ import annotations
 
-from typing import Any, List, Optional, Sequence
+import math
+from collections import OrderedDict
+from typing import Any, List, Optional, Sequence, Tuple
 
 from . import _pneuma
 from ._pneuma import Study, SweepResult
 
-__all__ = ["sweep", "chunks", "run_chunk", "sensitivity", "sensitivity_chunk", "optimize", "optimize_chunk"]
+__all__ = [
+    "sweep",
+    "chunks",
+    "run_chunk",
+    "sensitivity",
+    "sensitivity_chunk",
+    "optimize",
+    "optimize_chunk",
+]
+
+#: Chunks per worker thread when ``chunk_size`` is not given: few enough
+#: that per-task overhead is small, enough to even out the workers.
+CHUNKS_PER_THREAD = 2
 
 
 def chunks(runs: Sequence[int], chunk_size: int) -> List[List[int]]:
@@ -27,41 +43,77 @@ def chunks(runs: Sequence[int], chunk_size: int) -> List[List[int]]:
     return [runs[i : i + chunk_size] for i in range(0, len(runs), chunk_size)]
 
 
+#: Studies a worker keeps parsed, most recently used last (parsing a large
+#: grid's study takes milliseconds; its text is what travels).
+_PARSED: "OrderedDict[Tuple[str, str], Study]" = OrderedDict()
+_PARSED_KEEP = 4
+
+
+def _parsed(study_toml: str, study_dir: str) -> Study:
+    """The study of this text and folder, parsed once per worker process."""
+    key = (study_toml, study_dir)
+    study = _PARSED.get(key)
+    if study is None:
+        study = Study.from_toml_text(study_toml, study_dir)
+        _PARSED[key] = study
+        while len(_PARSED) > _PARSED_KEEP:
+            _PARSED.popitem(last=False)
+    else:
+        _PARSED.move_to_end(key)
+    return study
+
+
 def run_chunk(
-    study_toml: str, study_dir: str, runs: List[int], threads: Optional[int] = None
-) -> List[List[str]]:
-    """Worker side: parses the study and runs ``runs``; returns runs.csv rows."""
-    study = Study.from_toml_text(study_toml, study_dir)
-    return _pneuma.run_chunk(study, runs, threads)
+    study_toml: str,
+    study_dir: str,
+    runs: List[int],
+    threads: Optional[int] = None,
+    reuse: bool = True,
+) -> bytes:
+    """Worker side: runs ``runs`` of the study (parsed once per worker);
+    returns their records packed as bytes (``_pneuma.finish_packed`` reads
+    them)."""
+    return _pneuma.run_chunk_packed(_parsed(study_toml, study_dir), runs, threads, reuse)
+
+
+def default_chunk_size(runs: int, client: Any) -> int:
+    """``CHUNKS_PER_THREAD`` chunks for every worker thread of ``client``."""
+    threads = sum(client.nthreads().values()) or 1
+    return max(1, math.ceil(runs / (CHUNKS_PER_THREAD * threads)))
 
 
 def sweep(
     study: Study,
     client: Any,
-    chunk_size: int = 4,
+    chunk_size: Optional[int] = None,
     *,
     threads_per_task: Optional[int] = None,
     check_full: bool = False,
+    reuse: bool = True,
 ) -> SweepResult:
     """Runs ``study`` on the workers of ``client`` (a ``dask.distributed.Client``)
-    in chunks of ``chunk_size`` runs and analyses the gathered runs.
+    in chunks of ``chunk_size`` runs (default: two chunks per worker
+    thread) and analyses the gathered runs.
 
     ``threads_per_task`` sizes each task's rayon pool (default: all cores of
-    the worker). The confirmation run (and the full grid, when asked) run on
-    the client, as in a local sweep.
+    the worker). ``reuse=False`` simulates every axis in full (as
+    ``pneuma.sweep(..., reuse=False)``; the same results). The confirmation
+    run (and the full grid, when asked) run on the client, as in a local
+    sweep.
     """
     if not isinstance(study, Study):
         raise TypeError("study must be a pneuma.Study")
+    runs = study.run_numbers
+    size = chunk_size if chunk_size is not None else default_chunk_size(len(runs), client)
+    parts = chunks(runs, size)
     text, folder = study.toml, str(study.dir)
-    parts = chunks(study.run_numbers, chunk_size)
     futures = [
-        client.submit(run_chunk, text, folder, part, threads_per_task, pure=False)
+        client.submit(run_chunk, text, folder, part, threads_per_task, reuse, pure=False)
         for part in parts
     ]
-    # gather keeps the order of the futures, so rows come back in run order.
-    results = client.gather(futures)
-    rows = [row for chunk_rows in results for row in chunk_rows]
-    return _pneuma.finish_rows(study, rows, None, check_full)
+    # gather keeps the order of the futures, so the chunks come in run order.
+    packed = client.gather(futures)
+    return _pneuma.finish_packed(study, packed, None, check_full, reuse)
 
 
 def sensitivity_chunk(
