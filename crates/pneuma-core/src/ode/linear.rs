@@ -204,7 +204,17 @@ pub struct StructuredLu<const N: usize> {
     /// Rows of J of the quadratures against the core components, in
     /// permuted coordinates: `quad_rows[q - n_core][k]`.
     quad_rows: [[f64; N]; N],
+    /// W⁻¹ itself, when the structure is one small leading block and one
+    /// quadrature last (an axis of the model: 4 or 5 states and its air
+    /// mass): a solve is then a product with no chain of substitutions.
+    direct: Option<[[f64; N]; N]>,
 }
+
+/// Largest leading block inverted outright (see [`StructuredLu::direct`]):
+/// Gauss-Jordan costs c³ against LU's c³/3, paid back by the solves once
+/// each of a step's six or eight solves is a product instead of a chain of
+/// 2c dependent substitutions.
+const DIRECT_MAX: usize = 5;
 
 impl<const N: usize> StructuredLu<N> {
     /// Factorises d I − `jac` with `structure` (which must be that of `jac`
@@ -224,7 +234,15 @@ impl<const N: usize> StructuredLu<N> {
             perm: std::array::from_fn(|i| i),
             inv_diag: [0.0; N],
             quad_rows: [[0.0; N]; N],
+            direct: None,
         }
+    }
+
+    /// W⁻¹ when it was formed outright (one leading block of at most
+    /// [`DIRECT_MAX`] components and one quadrature last), row by row.
+    #[inline]
+    pub(crate) fn inverse(&self) -> Option<&[[f64; N]; N]> {
+        self.direct.as_ref()
     }
 
     /// [`StructuredLu::factor`] into `self`, whose storage is reused (the
@@ -233,6 +251,11 @@ impl<const N: usize> StructuredLu<N> {
     /// valid factorisation.
     pub fn refactor(&mut self, jac: &SMatrix<f64, N, N>, d: f64, structure: &Structure<N>) -> bool {
         let s = structure;
+        if s.leading && s.n_core + 1 == N && s.n_core <= DIRECT_MAX {
+            self.structure = *s;
+            return self.invert_leading(jac, d);
+        }
+        self.direct = None;
         if s.leading {
             // The same elimination with the bounds known at compile time
             // for the common sizes (N, N − 1, N − 2 leading components).
@@ -267,6 +290,72 @@ impl<const N: usize> StructuredLu<N> {
         }
         self.structure = *s;
         self.inv_d = 1.0 / d;
+        true
+    }
+
+    /// W⁻¹ outright for one leading block of N − 1 components and the
+    /// quadrature N − 1: Gauss-Jordan elimination with partial pivoting of
+    /// the block (false on an exact zero pivot: W singular, as the LU
+    /// reports it), then the quadrature's row by substitution,
+    /// u_q = (r_q + Σ_k J_qk u_k) / d with u = W⁻¹ r folded into the row.
+    // Index loops: the textbook form of the elimination.
+    #[allow(clippy::needless_range_loop)]
+    fn invert_leading(&mut self, jac: &SMatrix<f64, N, N>, d: f64) -> bool {
+        let c = N - 1;
+        let mut a = [[0.0; N]; N];
+        let mut inv = [[0.0; N]; N];
+        for r in 0..c {
+            for k in 0..c {
+                let w = -jac[(r, k)];
+                a[r][k] = if r == k { w + d } else { w };
+            }
+            inv[r][r] = 1.0;
+        }
+        for k in 0..c {
+            let mut p = k;
+            let mut best = a[k][k].abs();
+            for r in k + 1..c {
+                let v = a[r][k].abs();
+                if v > best {
+                    best = v;
+                    p = r;
+                }
+            }
+            // Exact zero only: a NaN pivot goes on, and the non-finite
+            // step is reported as such by the driver.
+            if best == 0.0 {
+                self.direct = None;
+                return false;
+            }
+            a.swap(p, k);
+            inv.swap(p, k);
+            let scale = 1.0 / a[k][k];
+            for j in 0..c {
+                a[k][j] *= scale;
+                inv[k][j] *= scale;
+            }
+            let (pa, pi) = (a[k], inv[k]);
+            for r in 0..c {
+                let m = a[r][k];
+                if r != k && m != 0.0 {
+                    for j in 0..c {
+                        a[r][j] -= m * pa[j];
+                        inv[r][j] -= m * pi[j];
+                    }
+                }
+            }
+        }
+        let inv_d = 1.0 / d;
+        for j in 0..c {
+            let mut v = 0.0;
+            for k in 0..c {
+                v += jac[(c, k)] * inv[k][j];
+            }
+            inv[c][j] = v * inv_d;
+        }
+        inv[c][c] = inv_d;
+        self.inv_d = inv_d;
+        self.direct = Some(inv);
         true
     }
 
@@ -331,6 +420,10 @@ impl<const N: usize> StructuredLu<N> {
     /// Solves W u = r in place.
     #[inline]
     pub fn solve_mut(&self, r: &mut SVector<f64, N>) {
+        if let Some(inv) = &self.direct {
+            *r = apply_inverse(inv, r);
+            return;
+        }
         let s = &self.structure;
         let mut x = [0.0; N];
         if s.leading {
@@ -432,6 +525,33 @@ impl<const N: usize> StructuredLu<N> {
     }
 }
 
+/// W⁻¹ r for the inverse of [`StructuredLu::invert_leading`]: the block's
+/// rows skip the quadrature's zero column; each sum runs in column order
+/// (the lanes repeat exactly these operations).
+// Index loops: the textbook form of the product.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+pub(crate) fn apply_inverse<const N: usize>(
+    inv: &[[f64; N]; N],
+    r: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    let c = N - 1;
+    let mut u = SVector::<f64, N>::zeros();
+    for i in 0..c {
+        let mut v = inv[i][0] * r[0];
+        for j in 1..c {
+            v += inv[i][j] * r[j];
+        }
+        u[i] = v;
+    }
+    let mut v = inv[c][0] * r[0];
+    for j in 1..N {
+        v += inv[c][j] * r[j];
+    }
+    u[c] = v;
+    u
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -487,6 +607,74 @@ mod tests {
                 assert!((w * u - r).norm() <= 1e-12 * r.norm());
             }
         }
+    }
+
+    /// One dense 4×4 block of very different scales (a position, a
+    /// velocity, two pressures) and a quadrature last: the direct inverse.
+    fn axis_like() -> SMatrix<f64, 5, 5> {
+        let mut j = SMatrix::<f64, 5, 5>::from_fn(|i, k| {
+            let sc = [1.0, 1e2, 1e6, 1e6, 1.0];
+            let scale = sc[i] / sc[k];
+            scale * ((i * 7 + k * 3) % 5) as f64 * if (i + k) % 2 == 0 { 1.0 } else { -0.6 }
+        });
+        for k in 0..5 {
+            j[(k, 4)] = 0.0;
+        }
+        j[(4, 2)] = 3e-9;
+        j[(4, 1)] = -1e-4;
+        j
+    }
+
+    #[test]
+    fn direct_inverse_solves_like_a_dense_lu() {
+        let j = axis_like();
+        let s = Structure::detect(&j);
+        assert_eq!(s.shape(), (1, 1));
+        for d in [1e-3, 0.7, 50.0, 3e4] {
+            let mut w = -j;
+            for i in 0..5 {
+                w[(i, i)] += d;
+            }
+            let lu = StructuredLu::factor(&j, d, &s).unwrap();
+            assert!(lu.inverse().is_some());
+            let r = SVector::<f64, 5>::new(1e-3, 0.2, 3e5, -2e5, 1e-6);
+            let mut u = r;
+            lu.solve_mut(&mut u);
+            // Against an independent dense LU, in the units of the states
+            // (positions, velocities, pressures / 1e6, air), normwise: the
+            // scale on which the error test weighs the stages.
+            let expect = w.lu().solve(&r).unwrap();
+            let sc = [1.0, 1e-2, 1e-6, 1e-6, 1.0];
+            let size = (0..5).map(|i| (sc[i] * expect[i]).abs()).fold(0.0, f64::max);
+            let mut by_lu = r;
+            StructuredLu::factor(&j, d, &Structure::dense())
+                .unwrap()
+                .solve_mut(&mut by_lu);
+            let err = |v: &SVector<f64, 5>| {
+                (0..5)
+                    .map(|i| (sc[i] * (v[i] - expect[i])).abs())
+                    .fold(0.0, f64::max)
+                    / size
+            };
+            eprintln!("d = {d}: direct {:.2e}, LU {:.2e}", err(&u), err(&by_lu));
+            // Measured worst: 9.1e-12 (d = 3e4; the LU 6.2e-12 there).
+            assert!(err(&u) <= 4e-11, "{d}: {u} {expect}");
+        }
+    }
+
+    #[test]
+    fn direct_inverse_reports_a_singular_w() {
+        // W = d I − J is zero in its third row and column.
+        let mut j = axis_like();
+        for k in 0..4 {
+            j[(2, k)] = 0.0;
+            j[(k, 2)] = 0.0;
+        }
+        j[(2, 2)] = 2.0;
+        j[(0, 1)] = 1.0;
+        let s = Structure::from_columns(&[u64::MAX, u64::MAX, u64::MAX, u64::MAX, 0]);
+        assert!(StructuredLu::factor(&j, 2.0, &s).is_none());
+        assert!(StructuredLu::factor(&j, 2.5, &s).is_some());
     }
 
     #[test]

@@ -65,6 +65,9 @@ pub(crate) struct RosenbrockWork<const N: usize, const K: usize> {
     pub(crate) structure: Structure<N>,
     pub(crate) lu: StructuredLu<N>,
     pub(crate) stages: [SVector<f64, N>; K],
+    /// `ft` has a non-zero (a non-autonomous system), checked once per
+    /// Jacobian rather than once per trial step.
+    pub(crate) has_ft: bool,
 }
 
 impl<const N: usize, const K: usize> RosenbrockWork<N, K> {
@@ -75,7 +78,14 @@ impl<const N: usize, const K: usize> RosenbrockWork<N, K> {
             structure,
             lu: StructuredLu::new(),
             stages: [SVector::zeros(); K],
+            has_ft: false,
         }
+    }
+
+    /// W = I/(γh) − J factorised into `lu`; false if it is singular.
+    #[inline]
+    pub(crate) fn factor(&mut self, gamma: f64, h: f64) -> bool {
+        self.lu.refactor(&self.jac, 1.0 / (gamma * h), &self.structure)
     }
 }
 
@@ -107,8 +117,40 @@ impl<const N: usize, const K: usize, T> Rosenbrock<N, K, T> {
             self.work.structure.redetect(&self.work.jac);
         }
         self.work.ft = system.time_derivative(t, y);
+        self.work.has_ft = self.work.ft.iter().any(|&v| v != 0.0);
         stats.jacobian_evals += 1;
         self.jac_valid = true;
+    }
+}
+
+impl<const N: usize, const K: usize, T: RosenbrockScheme<K>> Rosenbrock<N, K, T> {
+    /// The first half of a trial step of size `h` from `at`: ∂f/∂y there
+    /// (unless known), then W = I/(γh) − J factorised (counted in `stats`);
+    /// false if W is singular. The stages follow ([`stages`]).
+    #[inline]
+    pub(crate) fn prepare<S: OdeSystem<N>>(
+        &mut self,
+        at: StepStart<'_, N, S>,
+        h: f64,
+        stats: &mut Stats,
+    ) -> bool {
+        if !self.jac_valid {
+            let jac = at.system.jacobian(at.t, at.y);
+            self.set_jacobian(at.system, at.t, at.y, jac, stats);
+        }
+        stats.lu_decompositions += 1;
+        self.work.factor(T::TABLEAU.gamma, h)
+    }
+
+    /// The work space: Jacobian, factors, stages of the last trial.
+    pub(crate) fn work(&self) -> &RosenbrockWork<N, K> {
+        &self.work
+    }
+
+    /// The stages of the last trial step, to be set by a caller that
+    /// computed them itself (the lanes) before [`StepMethod::accept`].
+    pub(crate) fn stages_mut(&mut self) -> &mut [SVector<f64, N>; K] {
+        &mut self.work.stages
     }
 }
 
@@ -151,12 +193,10 @@ where
         h: f64,
         stats: &mut Stats,
     ) -> Option<Trial<N>> {
-        if !self.jac_valid {
-            let jac = at.system.jacobian(at.t, at.y);
-            self.set_jacobian(at.system, at.t, at.y, jac, stats);
+        if !self.prepare(at, h, stats) {
+            return None;
         }
-        stats.lu_decompositions += 1;
-        let (y1, err, rhs_evals) = trial_step(T::TABLEAU, at, h, &mut self.work)?;
+        let (y1, err, rhs_evals) = stages(T::TABLEAU, at, h, &mut self.work);
         stats.rhs_evals += rhs_evals;
         Some(Trial { y1, err, f1: None })
     }
@@ -196,6 +236,7 @@ where
     let mut work = RosenbrockWork::<N, S>::new(Structure::detect(jac));
     work.jac = *jac;
     work.ft = *ft;
+    work.has_ft = ft.iter().any(|&v| v != 0.0);
     let (y1, _, _) = trial_step(tab, at, h, &mut work)?;
     Some(RosenbrockStep {
         y1,
@@ -203,17 +244,44 @@ where
     })
 }
 
-/// The stages of one step from `at` into `work.stages` (with `work.jac`,
-/// `work.ft` and `work.structure` at `at`; `work.lu` is work space), and
-/// (y1, error estimate, rhs evaluations). The driver keeps the stages and
-/// forms the interpolant with [`dense_output`] for accepted steps only.
-#[inline]
-pub(crate) fn trial_step<const N: usize, const S: usize, Sys: OdeSystem<N>>(
+/// One trial step from `at` (with `work.jac`, `work.ft` and
+/// `work.structure` at `at`): W factorised into `work.lu`, then [`stages`];
+/// None if W is singular (tests).
+#[cfg(test)]
+fn trial_step<const N: usize, const S: usize, Sys: OdeSystem<N>>(
     tab: &RosenbrockTableau<S>,
     at: StepStart<'_, N, Sys>,
     h: f64,
     work: &mut RosenbrockWork<N, S>,
 ) -> Option<(SVector<f64, N>, SVector<f64, N>, usize)> {
+    if !work.factor(tab.gamma, h) {
+        return None;
+    }
+    Some(stages(tab, at, h, work))
+}
+
+/// Whether y1 is the last stage's point plus its increment: the stiffly
+/// accurate methods (all three Rodas), whose last row of `a` is `m`.
+#[inline]
+pub(crate) fn stiffly_accurate<const S: usize>(tab: &RosenbrockTableau<S>) -> bool {
+    S > 1 && tab.m[S - 1] == 1.0 && (0..S - 1).all(|j| tab.m[j] == tab.a[S - 1][j])
+}
+
+/// The stages of one step of size `h` from `at` into `work.stages`, with
+/// W already factorised in `work.lu`, and (y1, error estimate, rhs
+/// evaluations). The driver keeps the stages and forms the interpolant
+/// with [`dense_output`] for accepted steps only. Component by component,
+/// each update `a u + y` in this order: the lanes repeat exactly these
+/// operations.
+// Index loops: one component at a time, as the lanes do it.
+#[allow(clippy::needless_range_loop)]
+#[inline]
+pub(crate) fn stages<const N: usize, const S: usize, Sys: OdeSystem<N>>(
+    tab: &RosenbrockTableau<S>,
+    at: StepStart<'_, N, Sys>,
+    h: f64,
+    work: &mut RosenbrockWork<N, S>,
+) -> (SVector<f64, N>, SVector<f64, N>, usize) {
     let StepStart {
         system,
         t,
@@ -221,22 +289,13 @@ pub(crate) fn trial_step<const N: usize, const S: usize, Sys: OdeSystem<N>>(
         f: f0,
     } = at;
     let RosenbrockWork {
-        jac,
         ft,
-        structure,
         lu,
         stages: u,
+        has_ft,
+        ..
     } = work;
-    // W = I/(γh) − J, factorised once for all stages (into `lu`).
-    if !lu.refactor(jac, 1.0 / (tab.gamma * h), structure) {
-        return None;
-    }
     let inv_h = 1.0 / h;
-    let has_ft = ft.iter().any(|&v| v != 0.0);
-    // Stiffly accurate methods (all three Rodas) evaluate the last stage at
-    // the embedded solution and y1 = that + u_S: the sum of the m_i u_i is
-    // already known then.
-    let stiffly_accurate = tab.m[S - 1] == 1.0 && (0..S - 1).all(|j| tab.m[j] == tab.a[S - 1][j]);
     let mut y_last = *y;
     let mut rhs_evals = 0;
     for i in 0..S {
@@ -244,10 +303,12 @@ pub(crate) fn trial_step<const N: usize, const S: usize, Sys: OdeSystem<N>>(
             *f0
         } else {
             let mut yi = *y;
-            for (j, uj) in u.iter().enumerate().take(i) {
+            for j in 0..i {
                 let a = tab.a[i][j];
                 if a != 0.0 {
-                    yi.axpy(a, uj, 1.0);
+                    for c in 0..N {
+                        yi[c] = a * u[j][c] + yi[c];
+                    }
                 }
             }
             rhs_evals += 1;
@@ -255,36 +316,62 @@ pub(crate) fn trial_step<const N: usize, const S: usize, Sys: OdeSystem<N>>(
             y_last = yi;
             r
         };
-        for (j, uj) in u.iter().enumerate().take(i) {
+        for j in 0..i {
             let c = tab.c[i][j];
             if c != 0.0 {
-                rhs.axpy(c * inv_h, uj, 1.0);
+                let s = c * inv_h;
+                for k in 0..N {
+                    rhs[k] = s * u[j][k] + rhs[k];
+                }
             }
         }
-        if has_ft && tab.gamma_sum[i] != 0.0 {
-            rhs.axpy(tab.gamma_sum[i] * h, ft, 1.0);
+        if *has_ft && tab.gamma_sum[i] != 0.0 {
+            let s = tab.gamma_sum[i] * h;
+            for k in 0..N {
+                rhs[k] = s * ft[k] + rhs[k];
+            }
         }
         lu.solve_mut(&mut rhs);
         u[i] = rhs;
     }
-    let y1 = if stiffly_accurate && S > 1 {
-        y_last + u[S - 1]
+    let y1 = if stiffly_accurate(tab) {
+        let mut y1 = y_last;
+        for k in 0..N {
+            y1[k] = y_last[k] + u[S - 1][k];
+        }
+        y1
     } else {
         let mut y1 = *y;
-        for (i, ui) in u.iter().enumerate() {
+        for i in 0..S {
             if tab.m[i] != 0.0 {
-                y1.axpy(tab.m[i], ui, 1.0);
+                for k in 0..N {
+                    y1[k] = tab.m[i] * u[i][k] + y1[k];
+                }
             }
         }
         y1
     };
+    (y1, error_estimate(tab, u), rhs_evals)
+}
+
+/// Σ e_i u_i from zero, stage by stage.
+// Index loops: one component at a time, as the lanes do it.
+#[allow(clippy::needless_range_loop)]
+#[inline]
+pub(crate) fn error_estimate<const N: usize, const S: usize>(
+    tab: &RosenbrockTableau<S>,
+    u: &[SVector<f64, N>; S],
+) -> SVector<f64, N> {
     let mut err = SVector::<f64, N>::zeros();
-    for (i, ui) in u.iter().enumerate() {
-        if tab.e[i] != 0.0 {
-            err.axpy(tab.e[i], ui, 1.0);
+    for i in 0..S {
+        let e = tab.e[i];
+        if e != 0.0 {
+            for k in 0..N {
+                err[k] = e * u[i][k] + err[k];
+            }
         }
     }
-    Some((y1, err, rhs_evals))
+    err
 }
 
 /// The interpolant of a step of size `h` from (t, y) to y1 with stages `u`.

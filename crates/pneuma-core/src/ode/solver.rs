@@ -26,6 +26,69 @@ enum Failure {
 /// Maximum consecutive singular iteration matrices before giving up.
 const MAX_SINGULAR: usize = 5;
 
+/// What an integration starts from besides (t0, y0): f(t0, y0), the first
+/// step size and the work done to find them.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Start<const N: usize> {
+    pub(crate) f: SVector<f64, N>,
+    pub(crate) h: f64,
+    pub(crate) stats: Stats,
+}
+
+/// Checks the problem and finds f(t0, y0) and h0 (unless
+/// `options.h0`), for [`Solver::new`] and the lanes alike.
+pub(crate) fn start<const N: usize, S: OdeSystem<N>>(
+    method: Method,
+    system: &S,
+    t0: f64,
+    y0: &SVector<f64, N>,
+    t_end: f64,
+    options: &SolverOptions<N>,
+) -> Result<Start<N>, SolverError> {
+    options.validate()?;
+    if !(t0.is_finite() && t_end.is_finite() && t_end >= t0) {
+        return Err(SolverError::InvalidInput {
+            reason: format!("interval [{t0}, {t_end}] must be finite with t_end ≥ t0"),
+        });
+    }
+    let state = || y0.iter().copied().collect::<Vec<_>>();
+    if !y0.iter().all(|v| v.is_finite()) {
+        return Err(SolverError::NonFiniteState { t: t0, y: state() });
+    }
+    if !system.in_domain(y0) {
+        return Err(SolverError::OutOfDomain { t: t0, y: state() });
+    }
+    let mut stats = Stats::default();
+    let f = system.rhs(t0, y0);
+    stats.rhs_evals += 1;
+    if !f.iter().all(|v| v.is_finite()) {
+        return Err(SolverError::NonFiniteState { t: t0, y: state() });
+    }
+    let h = match options.h0 {
+        Some(h0) => h0,
+        None if t_end == t0 => 0.0,
+        None => {
+            let (h, evals) = initial_step(
+                system,
+                t0,
+                y0,
+                &f,
+                method.order(),
+                options.rtol,
+                &options.atol,
+                options.h_max,
+            );
+            stats.rhs_evals += evals;
+            h
+        }
+    };
+    Ok(Start {
+        f,
+        h: h.min(options.h_max),
+        stats,
+    })
+}
+
 /// Adaptive integration state with the step method `M` (see
 /// [`StepMethod`]), advanced one accepted step at a time by
 /// [`Solver::step`]; [`integrate`] is a loop on top of it. When the method
@@ -60,44 +123,7 @@ impl<'a, const N: usize, S: OdeSystem<N>, M: StepMethod<N>> Solver<'a, N, S, M> 
         t_end: f64,
         options: &SolverOptions<N>,
     ) -> Result<Self, SolverError> {
-        let method = M::METHOD;
-        options.validate()?;
-        if !(t0.is_finite() && t_end.is_finite() && t_end >= t0) {
-            return Err(SolverError::InvalidInput {
-                reason: format!("interval [{t0}, {t_end}] must be finite with t_end ≥ t0"),
-            });
-        }
-        let state = || y0.iter().copied().collect::<Vec<_>>();
-        if !y0.iter().all(|v| v.is_finite()) {
-            return Err(SolverError::NonFiniteState { t: t0, y: state() });
-        }
-        if !system.in_domain(&y0) {
-            return Err(SolverError::OutOfDomain { t: t0, y: state() });
-        }
-        let mut stats = Stats::default();
-        let f = system.rhs(t0, &y0);
-        stats.rhs_evals += 1;
-        if !f.iter().all(|v| v.is_finite()) {
-            return Err(SolverError::NonFiniteState { t: t0, y: state() });
-        }
-        let h = match options.h0 {
-            Some(h0) => h0,
-            None if t_end == t0 => 0.0,
-            None => {
-                let (h, evals) = initial_step(
-                    system,
-                    t0,
-                    &y0,
-                    &f,
-                    method.order(),
-                    options.rtol,
-                    &options.atol,
-                    options.h_max,
-                );
-                stats.rhs_evals += evals;
-                h
-            }
-        };
+        let start = start(M::METHOD, system, t0, &y0, t_end, options)?;
         Ok(Self {
             method: M::for_system(system),
             system,
@@ -105,11 +131,11 @@ impl<'a, const N: usize, S: OdeSystem<N>, M: StepMethod<N>> Solver<'a, N, S, M> 
             t: t0,
             t_end,
             y: y0,
-            f,
+            f: start.f,
             f_valid: true,
-            h: h.min(options.h_max),
-            controller: method.controller(),
-            stats,
+            h: start.h,
+            controller: M::METHOD.controller(),
+            stats: start.stats,
             last: DenseStep::constant(t0, y0),
             finished: t_end == t0,
         })
