@@ -9,9 +9,11 @@ use nalgebra::{Const, DimMin, SVector};
 use serde::Serialize;
 use std::ops::ControlFlow;
 
+mod lanes;
 mod reuse;
 mod split;
 
+pub use lanes::simulate_many;
 pub use reuse::{AxisCache, DEFAULT_REUSE_BUDGET};
 pub use split::{AxisJob, AxisOutcome};
 

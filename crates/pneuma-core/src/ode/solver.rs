@@ -16,7 +16,7 @@ use super::rosenbrock::{Rodas4, Rodas4p2, Rodas5p, Rosenbrock};
 
 /// Which kind of failure made the last reduction of h.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Failure {
+pub(crate) enum Failure {
     ErrorTest,
     NonFinite,
     OutOfDomain,
@@ -24,7 +24,7 @@ enum Failure {
 }
 
 /// Maximum consecutive singular iteration matrices before giving up.
-const MAX_SINGULAR: usize = 5;
+pub(crate) const MAX_SINGULAR: usize = 5;
 
 /// What an integration starts from besides (t0, y0): f(t0, y0), the first
 /// step size and the work done to find them.
@@ -183,13 +183,7 @@ impl<'a, const N: usize, S: OdeSystem<N>, M: StepMethod<N>> Solver<'a, N, S, M> 
     }
 
     fn error(&self, failure: Failure, h: f64) -> SolverError {
-        let (t, y) = (self.t, self.y.iter().copied().collect());
-        match failure {
-            Failure::ErrorTest => SolverError::StepSizeTooSmall { t, h, y },
-            Failure::NonFinite => SolverError::NonFiniteState { t, y },
-            Failure::OutOfDomain => SolverError::OutOfDomain { t, y },
-            Failure::Singular => SolverError::SingularMatrix { t, y },
-        }
+        failure_error(failure, self.t, &self.y, h)
     }
 
     /// Advance by one accepted step (retrying rejected trial steps
@@ -208,7 +202,7 @@ impl<'a, const N: usize, S: OdeSystem<N>, M: StepMethod<N>> Solver<'a, N, S, M> 
         loop {
             self.check_budget()?;
             let last = self.clip_to_end(&mut h);
-            if !(h > 10.0 * f64::EPSILON * self.t.abs() && h > 1e-300) {
+            if too_small(h, self.t) {
                 return Err(self.error(failure, h));
             }
             let at = StepStart {
@@ -265,42 +259,18 @@ impl<'a, const N: usize, S: OdeSystem<N>, M: StepMethod<N>> Solver<'a, N, S, M> 
 
     /// Fails once the budget of trial steps is spent.
     fn check_budget(&self) -> Result<(), SolverError> {
-        let attempts = self.stats.steps + self.stats.rejected;
-        if attempts >= self.options.max_steps {
-            return Err(SolverError::TooManySteps {
-                t: self.t,
-                steps: attempts,
-                y: self.y.iter().copied().collect(),
-            });
-        }
-        Ok(())
+        check_budget(&self.stats, self.options.max_steps, self.t, &self.y)
     }
 
     /// Limits `h` to h_max and, when it (nearly) reaches t_end, stretches it
-    /// onto t_end rather than leave a sliver (as dopri5.f); returns whether
-    /// this is the last step.
+    /// onto t_end; returns whether this is the last step.
     fn clip_to_end(&self, h: &mut f64) -> bool {
-        *h = h.min(self.options.h_max);
-        let remaining = self.t_end - self.t;
-        let last = 1.01 * *h >= remaining;
-        if last {
-            *h = remaining;
-        }
-        last
+        clip_to_end(h, self.t, self.t_end, self.options.h_max)
     }
 
     /// Why a trial step cannot be used at all (before the error test).
     fn unusable(&self, trial: &Trial<N>) -> Option<Failure> {
-        let finite = trial.y1.iter().all(|v| v.is_finite())
-            && trial.err.iter().all(|v| v.is_finite())
-            && trial.f1.is_none_or(|f| f.iter().all(|v| v.is_finite()));
-        if !finite {
-            Some(Failure::NonFinite)
-        } else if !self.system.in_domain(&trial.y1) {
-            Some(Failure::OutOfDomain)
-        } else {
-            None
-        }
+        unusable(self.system, trial)
     }
 
     /// Moves to the end of the accepted trial step of size `h` with error
@@ -324,6 +294,80 @@ impl<'a, const N: usize, S: OdeSystem<N>, M: StepMethod<N>> Solver<'a, N, S, M> 
             None => self.f_valid = false,
         }
         self.finished = last;
+    }
+}
+
+/// The error of a failure at (t, y) after a reduction to step size `h`.
+pub(crate) fn failure_error<const N: usize>(
+    failure: Failure,
+    t: f64,
+    y: &SVector<f64, N>,
+    h: f64,
+) -> SolverError {
+    let y = y.iter().copied().collect();
+    match failure {
+        Failure::ErrorTest => SolverError::StepSizeTooSmall { t, h, y },
+        Failure::NonFinite => SolverError::NonFiniteState { t, y },
+        Failure::OutOfDomain => SolverError::OutOfDomain { t, y },
+        Failure::Singular => SolverError::SingularMatrix { t, y },
+    }
+}
+
+/// Fails once `stats` shows `max_steps` trial steps (at (t, y)).
+#[inline]
+pub(crate) fn check_budget<const N: usize>(
+    stats: &Stats,
+    max_steps: usize,
+    t: f64,
+    y: &SVector<f64, N>,
+) -> Result<(), SolverError> {
+    let attempts = stats.steps + stats.rejected;
+    if attempts >= max_steps {
+        return Err(SolverError::TooManySteps {
+            t,
+            steps: attempts,
+            y: y.iter().copied().collect(),
+        });
+    }
+    Ok(())
+}
+
+/// Limits `h` to `h_max` and, when it (nearly) reaches `t_end` from `t`,
+/// stretches it onto t_end rather than leave a sliver (as dopri5.f);
+/// returns whether this is the last step.
+#[inline]
+pub(crate) fn clip_to_end(h: &mut f64, t: f64, t_end: f64, h_max: f64) -> bool {
+    *h = h.min(h_max);
+    let remaining = t_end - t;
+    let last = 1.01 * *h >= remaining;
+    if last {
+        *h = remaining;
+    }
+    last
+}
+
+/// Whether a trial step that may hold the smallest step size is too small
+/// to take at `t` (below round-off of t, or underflowing).
+#[inline]
+pub(crate) fn too_small(h: f64, t: f64) -> bool {
+    !(h > 10.0 * f64::EPSILON * t.abs() && h > 1e-300)
+}
+
+/// Why a trial step cannot be used at all (before the error test).
+#[inline]
+pub(crate) fn unusable<const N: usize, S: OdeSystem<N>>(
+    system: &S,
+    trial: &Trial<N>,
+) -> Option<Failure> {
+    let finite = trial.y1.iter().all(|v| v.is_finite())
+        && trial.err.iter().all(|v| v.is_finite())
+        && trial.f1.is_none_or(|f| f.iter().all(|v| v.is_finite()));
+    if !finite {
+        Some(Failure::NonFinite)
+    } else if !system.in_domain(&trial.y1) {
+        Some(Failure::OutOfDomain)
+    } else {
+        None
     }
 }
 

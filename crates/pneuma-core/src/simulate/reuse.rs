@@ -99,6 +99,14 @@ impl AxisCache {
         Ok(outcome)
     }
 
+    /// The stored outcome of `job`, if any (counted as a hit).
+    pub(super) fn get(&self, job: &AxisJob) -> Option<Arc<AxisOutcome>> {
+        let key = bincode::serialize(job).ok()?;
+        let found = Arc::clone(self.lock().map.get(key.as_slice())?);
+        self.hits.fetch_add(1, Ordering::Relaxed);
+        Some(found)
+    }
+
     /// The entries; a worker that panicked while holding the lock left
     /// them whole (every update is a single map operation and its count).
     fn lock(&self) -> std::sync::MutexGuard<'_, Entries> {

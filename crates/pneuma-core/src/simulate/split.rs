@@ -97,7 +97,7 @@ impl AxisJob {
         }
     }
 
-    fn options<const M: usize>(&self) -> SolverOptions<M> {
+    pub(super) fn options<const M: usize>(&self) -> SolverOptions<M> {
         SolverOptions::new(self.rtol, axis_absolute_tolerances::<M>(self.atol_position))
             .with_max_steps(self.max_steps)
     }
@@ -172,6 +172,25 @@ pub(super) fn run_split(
     };
     let (a, samples_a) = run(&jobs[0], 'A')?;
     let (b, samples_b) = run(&jobs[1], 'B')?;
+    let run = run_of_axes(p, &jobs, &a, &b, clock)?;
+    let trajectory = match (times, samples_a, samples_b) {
+        (Some(t), Some(sa), Some(sb)) => Some(trajectory(t, sa, sb)),
+        _ => None,
+    };
+    Ok((run, trajectory))
+}
+
+/// The run of `p` from its axes' outcomes: the metrics of x = x_a + x_b
+/// (integrating `jobs` again when too many steps were taken to keep) and
+/// both axes' counters.
+pub(super) fn run_of_axes(
+    p: &Params,
+    jobs: &[AxisJob; 2],
+    a: &AxisOutcome,
+    b: &AxisOutcome,
+    clock: Clock,
+) -> Result<Run, SimulationError> {
+    let sim = &p.simulation;
     let (target_a, target_b) = crate::model::split_reference(p.setpoint.target, p.setpoint.split);
     let spec = MetricSpec {
         target: p.setpoint.target,
@@ -184,16 +203,12 @@ pub(super) fn run_split(
     let metrics = match metrics_of_axes(&a.record, &b.record, &spec) {
         Finished::Metrics(m) => m,
         Finished::Replay(mut replay) => {
-            replay_axes(&jobs, &mut replay, clock)?;
+            replay_axes(jobs, &mut replay, clock)?;
             replay.finish()
         }
     };
     let stats = add_stats(&a.stats, &b.stats);
-    let trajectory = match (times, samples_a, samples_b) {
-        (Some(t), Some(sa), Some(sb)) => Some(trajectory(t, sa, sb)),
-        _ => None,
-    };
-    Ok((Run { metrics, stats }, trajectory))
+    Ok(Run { metrics, stats })
 }
 
 /// Both axes' work together.

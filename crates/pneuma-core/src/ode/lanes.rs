@@ -1,0 +1,666 @@
+//! Lane-batched Rosenbrock integration: many independent problems of the
+//! same size integrated side by side, one per SIMD lane.
+//!
+//! Each lane has its own t, h, step controller, step budget, accept or
+//! reject and failure, exactly as a [`Solver`](super::Solver) has them (the
+//! same functions decide); a lane whose problem ends takes the next problem
+//! of the list. What runs across the lanes at once is the arithmetic of the
+//! stages (the stage points, the right-hand sides' combinations, the
+//! products with W⁻¹, y1 and the error estimate), in structure-of-arrays
+//! form: loops over `[f64; L]` that the compiler turns into AVX-512, AVX2 or
+//! SSE2 instructions, chosen at run time ([`Isa`]). The right-hand side, the
+//! Jacobian, the factorisation of W and the interpolant are the scalar
+//! functions, called lane by lane.
+//!
+//! Every lane performs the very operations of the scalar step, in the same
+//! order (the scalar code is written component by component for this: see
+//! `rosenbrock::stages` and `linear::apply_inverse`), and Rust never fuses
+//! a multiply and an add by itself: the steps, and so the results, are the
+//! same bits as [`integrate`](super::integrate)'s on every CPU.
+
+use nalgebra::{Const, DimMin, SVector};
+
+use super::control::{error_norm, StepController};
+use super::dense::DenseStep;
+use super::error::SolverError;
+use super::method::{StepMethod, StepStart, Trial};
+use super::options::{Method, SolverOptions, Stats};
+use super::problem::OdeSystem;
+use super::rosenbrock::{stiffly_accurate, Rodas4, Rodas4p2, Rodas5p, Rosenbrock, RosenbrockScheme};
+use super::solver::{
+    check_budget, clip_to_end, failure_error, start, too_small, unusable, Failure, MAX_SINGULAR,
+};
+use super::tableau::RosenbrockTableau;
+
+/// The SIMD instruction set the lanes run on (x86-64; elsewhere only
+/// [`Isa::Sse2`], which then means the portable build of the same code).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Isa {
+    /// 512-bit vectors: 8 lanes.
+    Avx512,
+    /// 256-bit vectors: 4 lanes.
+    Avx2,
+    /// 128-bit vectors (every x86-64): 2 lanes.
+    Sse2,
+}
+
+impl Isa {
+    /// Every instruction set, widest first.
+    pub const ALL: [Isa; 3] = [Isa::Avx512, Isa::Avx2, Isa::Sse2];
+
+    /// The widest instruction set this CPU has.
+    pub fn detect() -> Isa {
+        Isa::ALL
+            .into_iter()
+            .find(|i| i.available())
+            .unwrap_or(Isa::Sse2)
+    }
+
+    /// Whether this CPU has it.
+    pub fn available(self) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            match self {
+                Isa::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+                Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+                Isa::Sse2 => true,
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            self == Isa::Sse2
+        }
+    }
+
+    /// Problems integrated side by side.
+    pub fn lanes(self) -> usize {
+        match self {
+            Isa::Avx512 => 8,
+            Isa::Avx2 => 4,
+            Isa::Sse2 => 2,
+        }
+    }
+
+    /// Lower-case name ("avx512", "avx2", "sse2").
+    pub fn name(self) -> &'static str {
+        match self {
+            Isa::Avx512 => "avx512",
+            Isa::Avx2 => "avx2",
+            Isa::Sse2 => "sse2",
+        }
+    }
+}
+
+/// One initial-value problem for the lanes: `system` from (t0, y0) to
+/// `t_end` with `options`, as [`integrate`](super::integrate) takes them.
+#[derive(Clone, Copy, Debug)]
+pub struct LaneProblem<'a, const N: usize, S> {
+    /// The system.
+    pub system: &'a S,
+    /// Start time.
+    pub t0: f64,
+    /// Initial state.
+    pub y0: SVector<f64, N>,
+    /// End time (≥ t0).
+    pub t_end: f64,
+    /// Tolerances and limits.
+    pub options: SolverOptions<N>,
+}
+
+/// Integrates every problem with the Rosenbrock `method` on the lanes of
+/// `isa` (the widest available one below it if the CPU lacks it), calling
+/// `observe(problem index, step)` with each accepted step of each problem,
+/// in order within a problem. Returns each problem's counters or error,
+/// the same bits as [`integrate`](super::integrate) gives for it alone; None
+/// for an explicit method (DOPRI5), which has no lanes.
+pub fn integrate_lanes<const N: usize, S: OdeSystem<N>>(
+    method: Method,
+    isa: Isa,
+    problems: &[LaneProblem<'_, N, S>],
+    observe: impl FnMut(usize, &DenseStep<N>),
+) -> Option<Vec<Result<Stats, SolverError>>>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    Some(match method {
+        Method::Rodas4 => by_isa::<N, 6, Rodas4, S>(isa, problems, observe),
+        Method::Rodas4p2 => by_isa::<N, 6, Rodas4p2, S>(isa, problems, observe),
+        Method::Rodas5p => by_isa::<N, 8, Rodas5p, S>(isa, problems, observe),
+        Method::Dopri5 => return None,
+    })
+}
+
+type Outcomes = Vec<Result<Stats, SolverError>>;
+
+fn by_isa<const N: usize, const K: usize, T: RosenbrockScheme<K>, S: OdeSystem<N>>(
+    isa: Isa,
+    problems: &[LaneProblem<'_, N, S>],
+    observe: impl FnMut(usize, &DenseStep<N>),
+) -> Outcomes
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    #[cfg(target_arch = "x86_64")]
+    {
+        if isa == Isa::Avx512 && Isa::Avx512.available() {
+            // SAFETY: the CPU has AVX-512F (checked just above).
+            return unsafe { drive_avx512::<N, K, T, S>(problems, observe) };
+        }
+        if matches!(isa, Isa::Avx512 | Isa::Avx2) && Isa::Avx2.available() {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { drive_avx2::<N, K, T, S>(problems, observe) };
+        }
+    }
+    let _ = isa;
+    drive::<N, K, T, S, 2>(problems, observe)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn drive_avx512<const N: usize, const K: usize, T: RosenbrockScheme<K>, S: OdeSystem<N>>(
+    problems: &[LaneProblem<'_, N, S>],
+    observe: impl FnMut(usize, &DenseStep<N>),
+) -> Outcomes
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    drive::<N, K, T, S, 8>(problems, observe)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn drive_avx2<const N: usize, const K: usize, T: RosenbrockScheme<K>, S: OdeSystem<N>>(
+    problems: &[LaneProblem<'_, N, S>],
+    observe: impl FnMut(usize, &DenseStep<N>),
+) -> Outcomes
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    drive::<N, K, T, S, 4>(problems, observe)
+}
+
+/// One problem on a lane: the state of a [`Solver`](super::Solver) and of
+/// its `step()` call in progress.
+struct Lane<'a, const N: usize, const K: usize, T, S> {
+    problem: usize,
+    system: &'a S,
+    options: SolverOptions<N>,
+    method: Rosenbrock<N, K, T>,
+    controller: StepController,
+    stats: Stats,
+    t: f64,
+    t_end: f64,
+    y: SVector<f64, N>,
+    f: SVector<f64, N>,
+    f_valid: bool,
+    /// The next step's size (the solver's `h`).
+    h_next: f64,
+    /// A `step()` is under way: `h`, `failure` and `singular` are its own.
+    in_step: bool,
+    h: f64,
+    failure: Failure,
+    singular: usize,
+    /// The trial under way ends the integration.
+    last: bool,
+}
+
+/// What a lane does next.
+enum Next {
+    /// Its trial step is ready for the stages.
+    Trial,
+    /// It retries with a smaller h (singular W) in the next round.
+    Retry,
+    /// Its problem is finished, or failed.
+    Done(Result<Stats, SolverError>),
+}
+
+impl<'a, const N: usize, const K: usize, T: RosenbrockScheme<K>, S: OdeSystem<N>>
+    Lane<'a, N, K, T, S>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    /// The lane of problem `i`, or its outcome if it ends before a step.
+    fn new(i: usize, p: &LaneProblem<'a, N, S>) -> Result<Self, Result<Stats, SolverError>> {
+        let s = start(T::METHOD, p.system, p.t0, &p.y0, p.t_end, &p.options).map_err(Err)?;
+        if p.t_end == p.t0 {
+            return Err(Ok(s.stats));
+        }
+        Ok(Lane {
+            problem: i,
+            system: p.system,
+            options: p.options,
+            method: Rosenbrock::for_system(p.system),
+            controller: T::METHOD.controller(),
+            stats: s.stats,
+            t: p.t0,
+            t_end: p.t_end,
+            y: p.y0,
+            f: s.f,
+            f_valid: true,
+            h_next: s.h,
+            in_step: false,
+            h: s.h,
+            failure: Failure::ErrorTest,
+            singular: 0,
+            last: false,
+        })
+    }
+
+    /// The top of the solver's trial loop, up to the factorised W.
+    fn begin_trial(&mut self) -> Next {
+        if !self.in_step {
+            if !self.f_valid {
+                self.f = self
+                    .method
+                    .rhs_at_start(self.system, self.t, &self.y, &mut self.stats);
+                self.stats.rhs_evals += 1;
+                self.f_valid = true;
+                if !self.f.iter().all(|v| v.is_finite()) {
+                    let e = failure_error(Failure::NonFinite, self.t, &self.y, self.h_next);
+                    return Next::Done(Err(e));
+                }
+            }
+            self.in_step = true;
+            self.h = self.h_next;
+            self.failure = Failure::ErrorTest;
+            self.singular = 0;
+        }
+        if let Err(e) = check_budget(&self.stats, self.options.max_steps, self.t, &self.y) {
+            return Next::Done(Err(e));
+        }
+        self.last = clip_to_end(&mut self.h, self.t, self.t_end, self.options.h_max);
+        if too_small(self.h, self.t) {
+            return Next::Done(Err(failure_error(self.failure, self.t, &self.y, self.h)));
+        }
+        let at = StepStart {
+            system: self.system,
+            t: self.t,
+            y: &self.y,
+            f: &self.f,
+        };
+        if self.method.prepare(at, self.h, &mut self.stats) {
+            return Next::Trial;
+        }
+        self.singular += 1;
+        self.stats.rejected += 1;
+        if self.singular > MAX_SINGULAR {
+            let e = failure_error(Failure::Singular, self.t, &self.y, self.h);
+            return Next::Done(Err(e));
+        }
+        self.failure = Failure::Singular;
+        self.h = self.controller.fail(self.h);
+        Next::Retry
+    }
+
+    /// The bottom of the solver's trial loop: the error test of the trial
+    /// `y1`, `err` (stages in `self.method`), and the accepted step given
+    /// to `observe`. Done when the problem is finished.
+    fn end_trial(
+        &mut self,
+        trial: Trial<N>,
+        observe: &mut impl FnMut(usize, &DenseStep<N>),
+    ) -> Option<Result<Stats, SolverError>> {
+        self.stats.rhs_evals += K - 1;
+        if let Some(kind) = unusable(self.system, &trial) {
+            self.stats.rejected += 1;
+            self.failure = kind;
+            self.h = self.controller.fail(self.h);
+            return None;
+        }
+        let o = &self.options;
+        let e = error_norm(&trial.err, &self.y, &trial.y1, o.rtol, &o.atol);
+        if e > 1.0 {
+            self.stats.rejected += 1;
+            self.failure = Failure::ErrorTest;
+            self.h = self.controller.reject(self.h, e);
+            return None;
+        }
+        let h = self.h;
+        self.stats.steps += 1;
+        self.h_next = self.controller.accept(h, e);
+        let t1 = if self.last { self.t_end } else { self.t + h };
+        let at = StepStart {
+            system: self.system,
+            t: self.t,
+            y: &self.y,
+            f: &self.f,
+        };
+        let dense = self.method.accept(at, h, &trial.y1);
+        let dense = if self.last {
+            dense.with_end_time(t1)
+        } else {
+            dense
+        };
+        observe(self.problem, &dense);
+        self.t = t1;
+        self.y = trial.y1;
+        self.f_valid = false;
+        self.in_step = false;
+        self.last.then_some(Ok(self.stats))
+    }
+}
+
+/// The lanes' structure-of-arrays work space: `[component][lane]`.
+struct Soa<const N: usize, const K: usize, const L: usize> {
+    y: [[f64; L]; N],
+    f0: [[f64; L]; N],
+    ft: [[f64; L]; N],
+    has_ft: [bool; L],
+    h: [f64; L],
+    inv_h: [f64; L],
+    /// W⁻¹ of each lane, `[row][column][lane]`.
+    inv: [[[f64; L]; N]; N],
+    u: [[[f64; L]; N]; K],
+    y_last: [[f64; L]; N],
+    y1: [[f64; L]; N],
+    err: [[f64; L]; N],
+}
+
+impl<const N: usize, const K: usize, const L: usize> Soa<N, K, L> {
+    fn new() -> Box<Self> {
+        Box::new(Soa {
+            y: [[0.0; L]; N],
+            f0: [[0.0; L]; N],
+            ft: [[0.0; L]; N],
+            has_ft: [false; L],
+            h: [1.0; L],
+            inv_h: [1.0; L],
+            inv: [[[0.0; L]; N]; N],
+            u: [[[0.0; L]; N]; K],
+            y_last: [[0.0; L]; N],
+            y1: [[0.0; L]; N],
+            err: [[0.0; L]; N],
+        })
+    }
+
+    /// Lane `l`'s start point, step size and W⁻¹ into the arrays; false if
+    /// its W was not inverted outright (its solves then go lane by lane).
+    #[inline(always)]
+    fn load<T: RosenbrockScheme<K>, S>(&mut self, l: usize, lane: &Lane<'_, N, K, T, S>) -> bool {
+        let work = lane.method.work();
+        for c in 0..N {
+            self.y[c][l] = lane.y[c];
+            self.f0[c][l] = lane.f[c];
+            self.ft[c][l] = work.ft[c];
+        }
+        self.has_ft[l] = work.has_ft;
+        self.h[l] = lane.h;
+        self.inv_h[l] = 1.0 / lane.h;
+        let Some(inv) = work.lu.inverse() else {
+            return false;
+        };
+        for (r, row) in inv.iter().enumerate() {
+            for (c, &v) in row.iter().enumerate() {
+                self.inv[r][c][l] = v;
+            }
+        }
+        true
+    }
+
+    /// Lane `l` of `v`.
+    #[inline(always)]
+    fn gather(v: &[[f64; L]; N], l: usize) -> SVector<f64, N> {
+        SVector::from_fn(|c, _| v[c][l])
+    }
+}
+
+/// The lanes' loop: fill, one trial round for every busy lane, refill.
+#[inline(always)]
+fn drive<const N: usize, const K: usize, T, S, const L: usize>(
+    problems: &[LaneProblem<'_, N, S>],
+    mut observe: impl FnMut(usize, &DenseStep<N>),
+) -> Outcomes
+where
+    T: RosenbrockScheme<K>,
+    S: OdeSystem<N>,
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    let mut outcomes: Vec<Option<Result<Stats, SolverError>>> = vec![None; problems.len()];
+    let mut lanes: [Option<Lane<'_, N, K, T, S>>; L] = std::array::from_fn(|_| None);
+    let mut soa = Soa::<N, K, L>::new();
+    let mut queue = 0..problems.len();
+    loop {
+        for slot in lanes.iter_mut().filter(|s| s.is_none()) {
+            *slot = next_lane(&mut queue, problems, &mut outcomes);
+        }
+        if lanes.iter().all(Option::is_none) {
+            break;
+        }
+        let mut ready = [false; L];
+        let mut direct = true;
+        for (l, slot) in lanes.iter_mut().enumerate() {
+            let Some(lane) = slot else { continue };
+            match lane.begin_trial() {
+                Next::Trial => {
+                    ready[l] = true;
+                    direct &= soa.load(l, lane);
+                }
+                Next::Retry => {}
+                Next::Done(r) => {
+                    outcomes[lane.problem] = Some(r);
+                    *slot = None;
+                }
+            }
+        }
+        if !ready.contains(&true) {
+            continue;
+        }
+        stage_round::<N, K, T, S, L>(T::TABLEAU, &mut soa, &lanes, &ready, direct);
+        for (l, slot) in lanes.iter_mut().enumerate() {
+            let Some(lane) = slot.as_mut().filter(|_| ready[l]) else {
+                continue;
+            };
+            let stages = lane.method.stages_mut();
+            for (i, ui) in stages.iter_mut().enumerate() {
+                *ui = Soa::<N, K, L>::gather(&soa.u[i], l);
+            }
+            let trial = Trial {
+                y1: Soa::<N, K, L>::gather(&soa.y1, l),
+                err: Soa::<N, K, L>::gather(&soa.err, l),
+                f1: None,
+            };
+            if let Some(r) = lane.end_trial(trial, &mut observe) {
+                outcomes[lane.problem] = Some(r);
+                *slot = None;
+            }
+        }
+    }
+    outcomes
+        .into_iter()
+        .map(|o| o.expect("every problem was integrated"))
+        .collect()
+}
+
+/// The next problem of `queue` that needs a lane (the others' outcomes go
+/// straight to `outcomes`).
+fn next_lane<'a, const N: usize, const K: usize, T: RosenbrockScheme<K>, S: OdeSystem<N>>(
+    queue: &mut std::ops::Range<usize>,
+    problems: &[LaneProblem<'a, N, S>],
+    outcomes: &mut [Option<Result<Stats, SolverError>>],
+) -> Option<Lane<'a, N, K, T, S>>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    for i in queue.by_ref() {
+        match Lane::new(i, &problems[i]) {
+            Ok(lane) => return Some(lane),
+            Err(done) => outcomes[i] = Some(done),
+        }
+    }
+    None
+}
+
+/// The stages of one trial of every `ready` lane, the operations of
+/// `rosenbrock::stages` lane by lane: into `soa.u`, `soa.y1`, `soa.err`.
+// Index loops: component by component, lane by lane, as the scalar step.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn stage_round<const N: usize, const K: usize, T, S, const L: usize>(
+    tab: &RosenbrockTableau<K>,
+    soa: &mut Soa<N, K, L>,
+    lanes: &[Option<Lane<'_, N, K, T, S>>; L],
+    ready: &[bool; L],
+    direct: bool,
+) where
+    T: RosenbrockScheme<K>,
+    S: OdeSystem<N>,
+{
+    let any_ft = (0..L).any(|l| ready[l] && soa.has_ft[l]);
+    for i in 0..K {
+        let mut rhs = if i == 0 {
+            soa.f0
+        } else {
+            let mut yi = soa.y;
+            for j in 0..i {
+                let a = tab.a[i][j];
+                if a != 0.0 {
+                    for c in 0..N {
+                        for l in 0..L {
+                            yi[c][l] = a * soa.u[j][c][l] + yi[c][l];
+                        }
+                    }
+                }
+            }
+            let mut rhs = [[0.0; L]; N];
+            for (l, lane) in lanes.iter().enumerate() {
+                let Some(lane) = lane.as_ref().filter(|_| ready[l]) else {
+                    continue;
+                };
+                let y = Soa::<N, K, L>::gather(&yi, l);
+                let r = lane.system.rhs(lane.t + tab.nodes[i] * lane.h, &y);
+                for c in 0..N {
+                    rhs[c][l] = r[c];
+                }
+            }
+            soa.y_last = yi;
+            rhs
+        };
+        for j in 0..i {
+            let c = tab.c[i][j];
+            if c != 0.0 {
+                let mut s = [0.0; L];
+                for l in 0..L {
+                    s[l] = c * soa.inv_h[l];
+                }
+                for k in 0..N {
+                    for l in 0..L {
+                        rhs[k][l] = s[l] * soa.u[j][k][l] + rhs[k][l];
+                    }
+                }
+            }
+        }
+        if any_ft && tab.gamma_sum[i] != 0.0 {
+            for l in (0..L).filter(|&l| soa.has_ft[l]) {
+                let s = tab.gamma_sum[i] * soa.h[l];
+                for k in 0..N {
+                    rhs[k][l] = s * soa.ft[k][l] + rhs[k][l];
+                }
+            }
+        }
+        if direct {
+            soa.u[i] = apply_inverses(&soa.inv, &rhs);
+        } else {
+            solve_lane_by_lane(lanes, ready, &rhs, &mut soa.u[i]);
+        }
+    }
+    combine_end(tab, soa);
+}
+
+/// W⁻¹ r lane by lane, in the order of `linear::apply_inverse`.
+// Index loops: the order of the scalar product.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn apply_inverses<const N: usize, const L: usize>(
+    inv: &[[[f64; L]; N]; N],
+    r: &[[f64; L]; N],
+) -> [[f64; L]; N] {
+    let c = N - 1;
+    let mut u = [[0.0; L]; N];
+    for i in 0..c {
+        let mut v = [0.0; L];
+        for l in 0..L {
+            v[l] = inv[i][0][l] * r[0][l];
+        }
+        for j in 1..c {
+            for l in 0..L {
+                v[l] += inv[i][j][l] * r[j][l];
+            }
+        }
+        u[i] = v;
+    }
+    let mut v = [0.0; L];
+    for l in 0..L {
+        v[l] = inv[c][0][l] * r[0][l];
+    }
+    for j in 1..N {
+        for l in 0..L {
+            v[l] += inv[c][j][l] * r[j][l];
+        }
+    }
+    u[c] = v;
+    u
+}
+
+/// The solves of lanes whose W was factorised, not inverted: each with its
+/// own factors (the scalar solve).
+fn solve_lane_by_lane<const N: usize, const K: usize, T, S, const L: usize>(
+    lanes: &[Option<Lane<'_, N, K, T, S>>; L],
+    ready: &[bool; L],
+    rhs: &[[f64; L]; N],
+    u: &mut [[f64; L]; N],
+) where
+    T: RosenbrockScheme<K>,
+    S: OdeSystem<N>,
+{
+    for (l, lane) in lanes.iter().enumerate() {
+        let Some(lane) = lane.as_ref().filter(|_| ready[l]) else {
+            continue;
+        };
+        let mut x = Soa::<N, K, L>::gather(rhs, l);
+        lane.method.work().lu.solve_mut(&mut x);
+        for c in 0..N {
+            u[c][l] = x[c];
+        }
+    }
+}
+
+/// y1 and the error estimate from the stages, as `rosenbrock::stages` and
+/// `rosenbrock::error_estimate` form them.
+// Index loops: component by component, lane by lane, as the scalar step.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn combine_end<const N: usize, const K: usize, const L: usize>(
+    tab: &RosenbrockTableau<K>,
+    soa: &mut Soa<N, K, L>,
+) {
+    if stiffly_accurate(tab) {
+        for k in 0..N {
+            for l in 0..L {
+                soa.y1[k][l] = soa.y_last[k][l] + soa.u[K - 1][k][l];
+            }
+        }
+    } else {
+        soa.y1 = soa.y;
+        for i in 0..K {
+            let m = tab.m[i];
+            if m != 0.0 {
+                for k in 0..N {
+                    for l in 0..L {
+                        soa.y1[k][l] = m * soa.u[i][k][l] + soa.y1[k][l];
+                    }
+                }
+            }
+        }
+    }
+    soa.err = [[0.0; L]; N];
+    for i in 0..K {
+        let e = tab.e[i];
+        if e != 0.0 {
+            for k in 0..N {
+                for l in 0..L {
+                    soa.err[k][l] = e * soa.u[i][k][l] + soa.err[k][l];
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,228 @@
+//! Many designs at once: the axes of a batch of uncoupled runs integrated
+//! side by side on SIMD lanes ([`crate::ode::integrate_lanes`]), each axis
+//! fed to its own [`AxisTracker`] exactly as the scalar path feeds it, so
+//! every run's result is the same bits as [`simulate`](super::simulate)'s.
+//!
+//! Runs that the lanes do not take (coupled profiles, DOPRI5, a wall-clock
+//! budget, invalid parameters) go the scalar way, one by one. With an
+//! [`AxisCache`], axes integrated before are taken from it and each
+//! distinct new axis is integrated once.
+
+use super::split::{run_of_axes, AxisJob, AxisName, AxisOutcome, Clock};
+use super::{run_times, AxisCache, How, Run, SimulationError};
+use crate::metrics::{AxisTracker, POSITION_CAP};
+use crate::model::{uncoupled_axes, AxisSystem, AXIS_LAG, AXIS_STATIC};
+use crate::ode::{integrate_lanes, Isa, LaneProblem, Method, SolverError};
+use crate::params::Params;
+use nalgebra::{Const, DimMin};
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// Simulates every design of `params`, in order, with the uncoupled runs'
+/// axes on the lanes of `isa` (None: every run the scalar way), taking and
+/// storing axes in `cache` when given. Element i is what
+/// [`simulate_reusing`](super::simulate_reusing) (or
+/// [`simulate`](super::simulate) without a cache) gives for `params[i]`,
+/// bit for bit.
+pub fn simulate_many(
+    params: &[Params],
+    cache: Option<&AxisCache>,
+    isa: Option<Isa>,
+) -> Vec<Result<Run, SimulationError>> {
+    let how = How {
+        cache,
+        position_cap: POSITION_CAP,
+    };
+    let scalar = |p: &Params| run_times(p, None, &how).map(|(r, _)| r);
+    let Some(isa) = isa else {
+        return params.iter().map(scalar).collect();
+    };
+    let mut axes = AxisTable::default();
+    let plans: Vec<Plan> = params
+        .iter()
+        .map(|p| match lane_jobs(p) {
+            Some(jobs) => {
+                let slots = jobs.clone().map(|job| axes.slot(job, cache));
+                Plan::Axes(Box::new(jobs), slots)
+            }
+            None => Plan::Done(scalar(p)),
+        })
+        .collect();
+    let fresh = axes.integrate(isa, cache);
+    plans
+        .into_iter()
+        .zip(params)
+        .map(|(plan, p)| match plan {
+            Plan::Done(r) => r,
+            Plan::Axes(jobs, slots) => finish_run(p, &jobs, &fresh, &slots),
+        })
+        .collect()
+}
+
+/// The axis jobs of `p` if its run can go on the lanes: valid, uncoupled,
+/// a Rosenbrock method, no wall-clock budget.
+fn lane_jobs(p: &Params) -> Option<[AxisJob; 2]> {
+    p.validate().ok()?;
+    let sim = &p.simulation;
+    if !sim.method.properties().uses_jacobian || Clock::start(sim).is_limited() {
+        return None;
+    }
+    let axes = uncoupled_axes(p)?;
+    Some(axes.map(|(axis, mass)| AxisJob::new(p, axis, mass)))
+}
+
+/// What becomes of one design.
+enum Plan {
+    /// Simulated the scalar way already.
+    Done(Result<Run, SimulationError>),
+    /// Its axes A and B, and where their outcomes come from.
+    Axes(Box<[AxisJob; 2]>, [Slot; 2]),
+}
+
+/// Where an axis's outcome comes from.
+#[derive(Clone)]
+enum Slot {
+    /// The cache had it.
+    Cached(Arc<AxisOutcome>),
+    /// The i-th job to integrate.
+    Fresh(usize),
+}
+
+/// Why an axis integrated on the lanes has no outcome.
+#[derive(Clone)]
+enum AxisFailure {
+    /// The solver failed (named by the axis when reported).
+    Solver(SolverError),
+    /// The integration took no step.
+    NoStep,
+}
+
+type AxisResult = Result<Arc<AxisOutcome>, AxisFailure>;
+
+/// The axis jobs to integrate, each distinct one once when a cache is in
+/// use (without one, as the scalar path, every axis is integrated).
+#[derive(Default)]
+struct AxisTable {
+    jobs: Vec<AxisJob>,
+    keys: HashMap<Vec<u8>, usize>,
+}
+
+impl AxisTable {
+    fn slot(&mut self, job: AxisJob, cache: Option<&AxisCache>) -> Slot {
+        let Some(cache) = cache else {
+            self.jobs.push(job);
+            return Slot::Fresh(self.jobs.len() - 1);
+        };
+        if let Some(found) = cache.get(&job) {
+            return Slot::Cached(found);
+        }
+        let Ok(key) = bincode::serialize(&job) else {
+            self.jobs.push(job);
+            return Slot::Fresh(self.jobs.len() - 1);
+        };
+        let next = self.jobs.len();
+        let i = *self.keys.entry(key).or_insert(next);
+        if i == next {
+            self.jobs.push(job);
+        }
+        Slot::Fresh(i)
+    }
+
+    /// Every job's outcome, in job order, on the lanes (grouped by state
+    /// size and method); the successful ones are stored in `cache`.
+    fn integrate(&self, isa: Isa, cache: Option<&AxisCache>) -> Vec<AxisResult> {
+        let mut out: Vec<Option<AxisResult>> = vec![None; self.jobs.len()];
+        let mut groups: Vec<((bool, Method), Vec<usize>)> = Vec::new();
+        for (i, job) in self.jobs.iter().enumerate() {
+            let key = (job.axis.lag, job.method);
+            match groups.iter_mut().find(|(k, _)| *k == key) {
+                Some((_, members)) => members.push(i),
+                None => groups.push((key, vec![i])),
+            }
+        }
+        for ((lag, _), members) in &groups {
+            let jobs: Vec<&AxisJob> = members.iter().map(|&i| &self.jobs[i]).collect();
+            let results = if *lag {
+                integrate_group::<AXIS_LAG>(&jobs, isa)
+            } else {
+                integrate_group::<AXIS_STATIC>(&jobs, isa)
+            };
+            for (&i, r) in members.iter().zip(results) {
+                out[i] = Some(r);
+            }
+        }
+        out.into_iter()
+            .zip(&self.jobs)
+            .map(|(r, job)| {
+                let r = r.expect("every job is in a group")?;
+                Ok(match cache {
+                    Some(c) => c.get_or_run(job, || Ok((*r).clone())).unwrap_or(r),
+                    None => r,
+                })
+            })
+            .collect()
+    }
+}
+
+/// Integrates `jobs` (all of one state size `M` and one method) on the
+/// lanes, each into its own tracker.
+fn integrate_group<const M: usize>(jobs: &[&AxisJob], isa: Isa) -> Vec<AxisResult>
+where
+    Const<M>: DimMin<Const<M>, Output = Const<M>>,
+{
+    let systems: Vec<AxisSystem<M>> = jobs
+        .iter()
+        .map(|j| AxisSystem::new(j.axis.clone(), j.mass))
+        .collect();
+    let problems: Vec<LaneProblem<'_, M, AxisSystem<M>>> = systems
+        .iter()
+        .zip(jobs)
+        .map(|(system, job)| LaneProblem {
+            system,
+            t0: 0.0,
+            y0: system.initial_state(),
+            t_end: job.t_end,
+            options: job.options::<M>(),
+        })
+        .collect();
+    let mut trackers: Vec<AxisTracker<M>> = jobs
+        .iter()
+        .map(|_| AxisTracker::with_position_cap(POSITION_CAP))
+        .collect();
+    let stats = integrate_lanes(jobs[0].method, isa, &problems, |i, s| trackers[i].observe(s))
+        .expect("only Rosenbrock methods go on the lanes");
+    stats
+        .into_iter()
+        .zip(trackers)
+        .map(|(stats, tracker)| {
+            let stats = stats.map_err(AxisFailure::Solver)?;
+            let record = tracker.finish().ok_or(AxisFailure::NoStep)?;
+            Ok(Arc::new(AxisOutcome { record, stats }))
+        })
+        .collect()
+}
+
+/// The run of `p` from its axes' outcomes; axis A's failure first, as the
+/// scalar path integrates A first.
+fn finish_run(
+    p: &Params,
+    jobs: &[AxisJob; 2],
+    fresh: &[AxisResult],
+    slots: &[Slot; 2],
+) -> Result<Run, SimulationError> {
+    let outcome = |slot: &Slot, name: AxisName| -> Result<Arc<AxisOutcome>, SimulationError> {
+        match slot {
+            Slot::Cached(o) => Ok(Arc::clone(o)),
+            Slot::Fresh(i) => fresh[*i].clone().map_err(|f| match f {
+                AxisFailure::Solver(err) => SimulationError::AxisSolver { axis: name, err },
+                AxisFailure::NoStep => SolverError::InvalidInput {
+                    reason: "the integration produced no step".into(),
+                }
+                .into(),
+            }),
+        }
+    };
+    let a = outcome(&slots[0], 'A')?;
+    let b = outcome(&slots[1], 'B')?;
+    run_of_axes(p, jobs, &a, &b, Clock::start(&p.simulation))
+}

@@ -1,0 +1,148 @@
+//! The lanes give the scalar path's results bit for bit: every design of
+//! the 729-run grid on every instruction set this CPU has, the reference
+//! cases (spool lag, end stops, dead band...), every Rosenbrock method,
+//! failing and invalid designs, and with the reuse cache.
+
+use pneuma_core::config::params_from_file;
+use pneuma_core::ode::{Isa, Method};
+use pneuma_core::simulate::{simulate_many, simulate_reusing, AxisCache, DEFAULT_REUSE_BUDGET};
+use pneuma_core::{simulate, Params, Run, SimulationError};
+
+const CASES: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../tests/data/reference/cases/"
+);
+
+/// The 3^6 grid of studies/grid-729.toml: bores and strokes of both
+/// cylinders, both supply pressures.
+fn grid_729() -> Vec<Params> {
+    let bores = [(25e-5, 18e-5), (49e-5, 30e-5), (64e-5, 45e-5)];
+    let strokes = [0.1, 0.2, 0.3];
+    let supply_a = [601325.0, 701325.0, 801325.0];
+    let supply_b = [151325.0, 201325.0, 251325.0];
+    let mut out = Vec::new();
+    for i in 0..729usize {
+        let d = |k: u32| (i / 3usize.pow(k)) % 3;
+        let mut p = Params::default();
+        (p.cylinder_a.area_cap, p.cylinder_a.area_rod) = bores[d(5)];
+        p.cylinder_a.stroke = strokes[d(4)];
+        (p.cylinder_b.area_cap, p.cylinder_b.area_rod) = bores[d(3)];
+        p.cylinder_b.stroke = strokes[d(2)];
+        p.cylinder_a.supply_pressure = supply_a[d(1)];
+        p.cylinder_b.supply_pressure = supply_b[d(0)];
+        out.push(p);
+    }
+    out
+}
+
+/// Every reference case (uncoupled and coupled, with end stops, spool lag,
+/// dead band, the physical profile...).
+fn reference_cases() -> Vec<Params> {
+    let mut names: Vec<_> = std::fs::read_dir(CASES)
+        .expect("cases folder")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 10, "{names:?}");
+    names
+        .iter()
+        .map(|p| params_from_file(p).expect("a case"))
+        .collect()
+}
+
+/// A result as text: Debug prints every f64 to its shortest round trip, so
+/// equal texts are equal bits.
+fn text(r: &Result<Run, SimulationError>) -> String {
+    format!("{r:?}")
+}
+
+/// Compares the lanes on every available instruction set with `simulate`;
+/// returns the scalar results.
+fn assert_same(designs: &[Params], what: &str) -> Vec<Result<Run, SimulationError>> {
+    let results: Vec<_> = designs.iter().map(simulate).collect();
+    let scalar: Vec<String> = results.iter().map(text).collect();
+    for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
+        let lanes = simulate_many(designs, None, Some(isa));
+        assert_eq!(lanes.len(), designs.len());
+        for (i, (l, s)) in lanes.iter().zip(&scalar).enumerate() {
+            assert_eq!(&text(l), s, "{what}, design {i}, {}", isa.name());
+        }
+    }
+    results
+}
+
+#[test]
+fn grid_729_is_bit_identical_on_every_isa() {
+    let runs = assert_same(&grid_729(), "grid-729");
+    // The grid has designs that move and designs that do not: both kinds
+    // were compared.
+    let moved = runs
+        .iter()
+        .filter(|r| r.as_ref().is_ok_and(|r| r.metrics.moved))
+        .count();
+    assert!(moved > 0 && moved < runs.len(), "{moved} of {} moved", runs.len());
+}
+
+#[test]
+fn reference_cases_and_every_rosenbrock_method_are_bit_identical() {
+    let cases = reference_cases();
+    let _ = assert_same(&cases, "reference cases");
+    for method in [Method::Rodas4p2, Method::Rodas5p, Method::Dopri5] {
+        let mut designs: Vec<Params> = cases.clone();
+        designs.extend(grid_729().into_iter().step_by(41));
+        for p in &mut designs {
+            p.simulation.method = method;
+        }
+        let _ = assert_same(&designs, &format!("{method}"));
+    }
+}
+
+#[test]
+fn failures_are_the_scalar_failures() {
+    let grid = grid_729();
+    let mut designs = Vec::new();
+    // Step budgets that run out at different points of different axes.
+    for (k, budget) in [3, 40, 90, 150, 400].into_iter().enumerate() {
+        let mut p = grid[k * 97].clone();
+        p.simulation.max_steps = budget;
+        designs.push(p);
+    }
+    // An invalid design, a zero horizon, and a good one between them.
+    let mut bad = grid[5].clone();
+    bad.cylinder_a.stroke = -1.0;
+    designs.push(bad);
+    designs.push(grid[6].clone());
+    let mut short = grid[7].clone();
+    short.simulation.t_end = 1e-3;
+    designs.push(short);
+    let runs = assert_same(&designs, "failures");
+    let failed = runs.iter().filter(|r| r.is_err()).count();
+    assert!(failed >= 4, "{failed} of {} failed", runs.len());
+}
+
+#[test]
+fn with_the_cache_each_axis_is_integrated_once() {
+    let grid = grid_729();
+    let scalar_cache = AxisCache::new(DEFAULT_REUSE_BUDGET);
+    let scalar: Vec<String> = grid
+        .iter()
+        .map(|p| text(&simulate_reusing(p, &scalar_cache)))
+        .collect();
+    let cache = AxisCache::new(DEFAULT_REUSE_BUDGET);
+    let mut lanes = Vec::new();
+    // In batches, as a sweep hands them over: later batches hit the cache.
+    for batch in grid.chunks(100) {
+        lanes.extend(simulate_many(batch, Some(&cache), Some(Isa::detect())));
+    }
+    for (i, (l, s)) in lanes.iter().zip(&scalar).enumerate() {
+        assert_eq!(&text(l), s, "design {i}");
+    }
+    // 27 distinct axes A (bore, stroke, supply) times B's 3 bores and 3
+    // strokes in A's moving mass... the count the scalar path integrates,
+    // at most: each distinct job is integrated once per batch.
+    let (_, scalar_misses) = scalar_cache.counts();
+    let (_, misses) = cache.counts();
+    assert!(misses <= scalar_misses, "{misses} > {scalar_misses}");
+    assert!(misses > 0);
+}
