@@ -32,6 +32,10 @@ pub struct SweepArgs {
     /// runs (the same results; for benchmarks of integration throughput).
     #[arg(long)]
     pub no_reuse: bool,
+    /// Integrate every run on its own instead of batching the uncoupled
+    /// runs' axes on SIMD lanes (the same results; for benchmarks).
+    #[arg(long)]
+    pub no_lanes: bool,
 }
 
 /// The files a sweep writes into its folder.
@@ -58,6 +62,7 @@ pub fn run(args: SweepArgs) -> Result<(), Failure> {
         resume: args.resume,
         check_full: args.check_full,
         reuse: !args.no_reuse,
+        lanes: !args.no_lanes,
     };
     let result = sweep(&study, &options, |done, _| bar.set(done)).map_err(|e| {
         let input = e.is_input();

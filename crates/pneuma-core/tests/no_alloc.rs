@@ -9,7 +9,7 @@ use pneuma_core::model::{
     absolute_tolerances, axis_absolute_tolerances, uncoupled_axes, AxisSystem, PneumaticModel,
     AXIS_LAG, AXIS_STATIC, N_LAG, N_STATIC,
 };
-use pneuma_core::ode::{AnySolver, Method, SolverOptions};
+use pneuma_core::ode::{integrate_lanes, AnySolver, Isa, LaneProblem, Method, SolverOptions};
 use pneuma_core::{Params, Profile};
 
 struct Counting;
@@ -188,4 +188,55 @@ fn axis_solver_steps_allocate_nothing() {
         allocs, 0,
         "spool lag: {allocs} allocations in {taken} steps"
     );
+}
+
+/// Allocations while `integrate_lanes` runs axis problems to `t_end`
+/// (the systems built beforehand), and the accepted steps seen.
+fn lane_allocations(p: &Params, isa: Isa, t_end: f64) -> (usize, usize) {
+    let systems: Vec<AxisSystem<AXIS_STATIC>> = (0..12)
+        .map(|k| {
+            let (model, mass) = uncoupled_axes(p).unwrap()[k % 2].clone();
+            AxisSystem::new(model, mass * (1.0 + 0.05 * k as f64))
+        })
+        .collect();
+    let options = SolverOptions::new(
+        p.simulation.rtol,
+        axis_absolute_tolerances::<AXIS_STATIC>(p.simulation.atol_position),
+    );
+    let problems: Vec<_> = systems
+        .iter()
+        .map(|system| LaneProblem {
+            system,
+            t0: 0.0,
+            y0: system.initial_state(),
+            t_end,
+            options,
+        })
+        .collect();
+    let mut steps = 0;
+    let before = allocations();
+    let out = integrate_lanes(Method::Rodas4, isa, &problems, |_, s| {
+        std::hint::black_box(s);
+        steps += 1;
+    });
+    let allocs = allocations() - before;
+    assert!(out.unwrap().iter().all(Result::is_ok));
+    (allocs, steps)
+}
+
+// The lanes allocate once per batch (outcomes, work space), never per
+// step: a horizon ten times longer costs not one allocation more.
+#[test]
+fn lane_steps_allocate_nothing() {
+    let paper = Params::default();
+    for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
+        let (short, short_steps) = lane_allocations(&paper, isa, 0.5);
+        let (long, long_steps) = lane_allocations(&paper, isa, 5.0);
+        assert!(long_steps > short_steps + 100, "{long_steps} {short_steps}");
+        assert_eq!(
+            long, short,
+            "{}: {long} allocations in {long_steps} steps, {short} in {short_steps}",
+            isa.name()
+        );
+    }
 }

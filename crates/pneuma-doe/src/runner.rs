@@ -8,7 +8,8 @@
 use crate::study::{RunSpec, Study};
 use pneuma_core::config::ConfigError;
 use pneuma_core::metric_table::{metric_values, METRICS};
-use pneuma_core::simulate::{simulate_reusing, AxisCache};
+use pneuma_core::ode::Isa;
+use pneuma_core::simulate::{simulate_many, simulate_reusing, AxisCache};
 use pneuma_core::{simulate, Params, Run};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -171,6 +172,92 @@ pub fn run_ordered_with<E>(
         },
         |_, rec| sink(rec),
     )
+}
+
+/// Runs per batch handed to the SIMD lanes: enough to keep 8 lanes busy
+/// as the runs of a batch finish at different times, few enough that the
+/// batch's records stay small.
+pub const LANE_BATCH: usize = 64;
+
+/// [`run_ordered_with`] with the simulations of each batch of
+/// [`LANE_BATCH`] consecutive runs integrated together on the SIMD lanes
+/// of `isa` ([`simulate_many`]): the same records, bit for bit, in the
+/// same order, whatever the thread count.
+pub fn run_ordered_lanes<E>(
+    study: &Study,
+    todo: std::ops::Range<usize>,
+    spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
+    cache: Option<&AxisCache>,
+    isa: Isa,
+    mut sink: impl FnMut(RunRecord) -> Result<(), E>,
+) -> Result<(), E> {
+    let (start, end) = (todo.start, todo.end);
+    let batches = todo.len().div_ceil(LANE_BATCH);
+    run_indexed(
+        0..batches,
+        |b| {
+            let first = start + b * LANE_BATCH;
+            let runs = first..(first + LANE_BATCH).min(end);
+            run_batch(study, runs, &spec_of, cache, isa)
+        },
+        |_, records| records.into_iter().try_for_each(&mut sink),
+    )
+}
+
+/// The records of `runs`, their simulations on the lanes. A panic inside
+/// the batch sends its runs the one-by-one way, which records it.
+fn run_batch(
+    study: &Study,
+    runs: std::ops::Range<usize>,
+    spec_of: &(impl Fn(usize) -> Option<RunSpec> + Sync),
+    cache: Option<&AxisCache>,
+    isa: Isa,
+) -> Vec<RunRecord> {
+    let specs: Vec<(usize, Option<RunSpec>)> = runs.map(|r| (r, spec_of(r))).collect();
+    let conditions = study.noise_conditions.len();
+    let mut params = Vec::new();
+    // Per simulation: its index in `params`, or why it has no parameters.
+    let mut slots = Vec::new();
+    for spec in specs.iter().filter_map(|(_, s)| s.as_ref()) {
+        for c in 0..conditions {
+            slots.push(match study.params(spec, c) {
+                Ok(p) => {
+                    params.push(p);
+                    Ok(params.len() - 1)
+                }
+                Err(e) => Err(e.to_string()),
+            });
+        }
+    }
+    let batch = std::panic::AssertUnwindSafe(|| simulate_many(&params, cache, Some(isa)));
+    let Ok(results) = std::panic::catch_unwind(batch) else {
+        return specs
+            .iter()
+            .map(|(run, spec)| match spec {
+                Some(spec) => run_one_with(study, spec, cache),
+                None => unknown_run(study, *run),
+            })
+            .collect();
+    };
+    let mut slots = slots.into_iter();
+    specs
+        .iter()
+        .map(|(run, spec)| match spec {
+            None => unknown_run(study, *run),
+            Some(spec) => RunRecord {
+                run: spec.run,
+                sims: (1..=conditions)
+                    .map(|c| match slots.next().expect("a slot per simulation") {
+                        Ok(i) => match &results[i] {
+                            Ok(r) => SimRecord::finished(c, r),
+                            Err(e) => SimRecord::with_failure(c, Status::of_error(e)),
+                        },
+                        Err(reason) => SimRecord::failed(c, reason),
+                    })
+                    .collect(),
+            },
+        })
+        .collect()
 }
 
 /// Runs `job(i)` for every `i` in `todo` in parallel and calls

@@ -23,6 +23,7 @@ fn runs_csv(study: &Study, threads: usize, reuse: bool) -> Vec<u8> {
         resume: false,
         check_full: false,
         reuse,
+        lanes: false,
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)

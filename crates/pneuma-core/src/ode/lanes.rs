@@ -246,7 +246,8 @@ where
         })
     }
 
-    /// The top of the solver's trial loop, up to the factorised W.
+    /// The top of the solver's trial loop, up to ∂f/∂y (W is factorised
+    /// by the caller).
     fn begin_trial(&mut self) -> Next {
         if !self.in_step {
             if !self.f_valid {
@@ -278,9 +279,12 @@ where
             y: &self.y,
             f: &self.f,
         };
-        if self.method.prepare(at, self.h, &mut self.stats) {
-            return Next::Trial;
-        }
+        self.method.prepare_jacobian(at, &mut self.stats);
+        Next::Trial
+    }
+
+    /// The trial's W is singular: retry smaller, or fail after too many.
+    fn singular(&mut self) -> Next {
         self.singular += 1;
         self.stats.rejected += 1;
         if self.singular > MAX_SINGULAR {
@@ -348,6 +352,8 @@ struct Soa<const N: usize, const K: usize, const L: usize> {
     has_ft: [bool; L],
     h: [f64; L],
     inv_h: [f64; L],
+    /// ∂f/∂y of each lane, `[row][column][lane]`.
+    jac: [[[f64; L]; N]; N],
     /// W⁻¹ of each lane, `[row][column][lane]`.
     inv: [[[f64; L]; N]; N],
     u: [[[f64; L]; N]; K],
@@ -365,6 +371,7 @@ impl<const N: usize, const K: usize, const L: usize> Soa<N, K, L> {
             has_ft: [false; L],
             h: [1.0; L],
             inv_h: [1.0; L],
+            jac: [[[0.0; L]; N]; N],
             inv: [[[0.0; L]; N]; N],
             u: [[[0.0; L]; N]; K],
             y_last: [[0.0; L]; N],
@@ -373,28 +380,21 @@ impl<const N: usize, const K: usize, const L: usize> Soa<N, K, L> {
         })
     }
 
-    /// Lane `l`'s start point, step size and W⁻¹ into the arrays; false if
-    /// its W was not inverted outright (its solves then go lane by lane).
+    /// Lane `l`'s start point, step size and ∂f/∂y into the arrays.
     #[inline(always)]
-    fn load<T: RosenbrockScheme<K>, S>(&mut self, l: usize, lane: &Lane<'_, N, K, T, S>) -> bool {
+    fn load<T: RosenbrockScheme<K>, S>(&mut self, l: usize, lane: &Lane<'_, N, K, T, S>) {
         let work = lane.method.work();
         for c in 0..N {
             self.y[c][l] = lane.y[c];
             self.f0[c][l] = lane.f[c];
             self.ft[c][l] = work.ft[c];
+            for k in 0..N {
+                self.jac[c][k][l] = work.jac[(c, k)];
+            }
         }
         self.has_ft[l] = work.has_ft;
         self.h[l] = lane.h;
         self.inv_h[l] = 1.0 / lane.h;
-        let Some(inv) = work.lu.inverse() else {
-            return false;
-        };
-        for (r, row) in inv.iter().enumerate() {
-            for (c, &v) in row.iter().enumerate() {
-                self.inv[r][c][l] = v;
-            }
-        }
-        true
     }
 
     /// Lane `l` of `v`.
@@ -427,14 +427,10 @@ where
             break;
         }
         let mut ready = [false; L];
-        let mut direct = true;
         for (l, slot) in lanes.iter_mut().enumerate() {
             let Some(lane) = slot else { continue };
             match lane.begin_trial() {
-                Next::Trial => {
-                    ready[l] = true;
-                    direct &= soa.load(l, lane);
-                }
+                Next::Trial => ready[l] = true,
                 Next::Retry => {}
                 Next::Done(r) => {
                     outcomes[lane.problem] = Some(r);
@@ -442,6 +438,7 @@ where
                 }
             }
         }
+        let direct = factor_round(T::TABLEAU.gamma, &mut soa, &mut lanes, &mut ready, &mut outcomes);
         if !ready.contains(&true) {
             continue;
         }
@@ -469,6 +466,153 @@ where
         .into_iter()
         .map(|o| o.expect("every problem was integrated"))
         .collect()
+}
+
+/// W of every `ready` lane: inverted across the lanes when every one has
+/// the direct structure (returns true), else factorised lane by lane. A
+/// lane whose W is singular leaves `ready` (it retries or fails).
+#[inline(always)]
+fn factor_round<const N: usize, const K: usize, T, S, const L: usize>(
+    gamma: f64,
+    soa: &mut Soa<N, K, L>,
+    lanes: &mut [Option<Lane<'_, N, K, T, S>>; L],
+    ready: &mut [bool; L],
+    outcomes: &mut [Option<Result<Stats, SolverError>>],
+) -> bool
+where
+    T: RosenbrockScheme<K>,
+    S: OdeSystem<N>,
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    let direct = lanes
+        .iter()
+        .zip(&*ready)
+        .all(|(lane, &r)| !r || lane.as_ref().is_some_and(|l| l.method.work().structure.is_direct()));
+    let mut regular = [true; L];
+    for (l, slot) in lanes.iter_mut().enumerate() {
+        let Some(lane) = slot.as_mut().filter(|_| ready[l]) else {
+            continue;
+        };
+        soa.load(l, lane);
+        if !direct {
+            regular[l] = lane.method.work_mut().factor(gamma, lane.h);
+        }
+    }
+    if direct {
+        let mut d = [0.0; L];
+        for l in 0..L {
+            d[l] = 1.0 / (gamma * soa.h[l]);
+        }
+        regular = invert_lanes(&soa.jac, &d, &mut soa.inv);
+    }
+    for (l, slot) in lanes.iter_mut().enumerate() {
+        let Some(lane) = slot.as_mut().filter(|_| ready[l] && !regular[l]) else {
+            continue;
+        };
+        ready[l] = false;
+        if let Next::Done(r) = lane.singular() {
+            outcomes[lane.problem] = Some(r);
+            *slot = None;
+        }
+    }
+    direct
+}
+
+/// W⁻¹ = (d I − J)⁻¹ of every lane whose J has the direct structure, the
+/// operations of `StructuredLu::invert_leading` lane by lane (the pivots
+/// chosen per lane, rows interchanged by selection); false in a lane with
+/// a zero pivot (W singular).
+// Index loops: the textbook form of the elimination, lane by lane.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn invert_lanes<const N: usize, const L: usize>(
+    jac: &[[[f64; L]; N]; N],
+    d: &[f64; L],
+    out: &mut [[[f64; L]; N]; N],
+) -> [bool; L] {
+    let c = N - 1;
+    let mut a = [[[0.0; L]; N]; N];
+    let mut inv = [[[0.0; L]; N]; N];
+    for r in 0..c {
+        for k in 0..c {
+            for l in 0..L {
+                let w = -jac[r][k][l];
+                a[r][k][l] = if r == k { w + d[l] } else { w };
+            }
+        }
+        inv[r][r] = [1.0; L];
+    }
+    let mut regular = [true; L];
+    for k in 0..c {
+        let mut p = [k; L];
+        let mut best = [0.0; L];
+        for l in 0..L {
+            best[l] = a[k][k][l].abs();
+        }
+        for r in k + 1..c {
+            for l in 0..L {
+                let v = a[r][k][l].abs();
+                if v > best[l] {
+                    best[l] = v;
+                    p[l] = r;
+                }
+            }
+        }
+        for l in 0..L {
+            regular[l] &= best[l] != 0.0;
+        }
+        for r in k + 1..c {
+            for j in 0..c {
+                for l in 0..L {
+                    let swap = p[l] == r;
+                    let (x, y) = (a[k][j][l], a[r][j][l]);
+                    a[k][j][l] = if swap { y } else { x };
+                    a[r][j][l] = if swap { x } else { y };
+                    let (x, y) = (inv[k][j][l], inv[r][j][l]);
+                    inv[k][j][l] = if swap { y } else { x };
+                    inv[r][j][l] = if swap { x } else { y };
+                }
+            }
+        }
+        let mut scale = [0.0; L];
+        for l in 0..L {
+            scale[l] = 1.0 / a[k][k][l];
+        }
+        for j in 0..c {
+            for l in 0..L {
+                a[k][j][l] *= scale[l];
+                inv[k][j][l] *= scale[l];
+            }
+        }
+        let (pa, pi) = (a[k], inv[k]);
+        for r in (0..c).filter(|&r| r != k) {
+            let m = a[r][k];
+            for j in 0..c {
+                for l in 0..L {
+                    a[r][j][l] -= m[l] * pa[j][l];
+                    inv[r][j][l] -= m[l] * pi[j][l];
+                }
+            }
+        }
+    }
+    let mut inv_d = [0.0; L];
+    for l in 0..L {
+        inv_d[l] = 1.0 / d[l];
+    }
+    for j in 0..c {
+        let mut v = [0.0; L];
+        for k in 0..c {
+            for l in 0..L {
+                v[l] += jac[c][k][l] * inv[k][j][l];
+            }
+        }
+        for l in 0..L {
+            inv[c][j][l] = v[l] * inv_d[l];
+        }
+    }
+    inv[c][c] = inv_d;
+    *out = inv;
+    regular
 }
 
 /// The next problem of `queue` that needs a lane (the others' outcomes go

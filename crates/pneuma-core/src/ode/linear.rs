@@ -178,6 +178,13 @@ impl<const N: usize> Structure<N> {
         s
     }
 
+    /// Whether W⁻¹ is formed outright for this structure: one leading
+    /// block of at most [`DIRECT_MAX`] components and one quadrature last.
+    #[inline]
+    pub(crate) fn is_direct(&self) -> bool {
+        self.leading && self.n_core + 1 == N && self.n_core <= DIRECT_MAX
+    }
+
     /// Number of blocks and of quadrature components.
     pub fn shape(&self) -> (usize, usize) {
         (self.n_blocks, N - self.n_core)
@@ -238,20 +245,13 @@ impl<const N: usize> StructuredLu<N> {
         }
     }
 
-    /// W⁻¹ when it was formed outright (one leading block of at most
-    /// [`DIRECT_MAX`] components and one quadrature last), row by row.
-    #[inline]
-    pub(crate) fn inverse(&self) -> Option<&[[f64; N]; N]> {
-        self.direct.as_ref()
-    }
-
     /// [`StructuredLu::factor`] into `self`, whose storage is reused (the
     /// factors are a few kB: building them in place saves copying them
     /// around once per step). False if W is singular; `self` is then no
     /// valid factorisation.
     pub fn refactor(&mut self, jac: &SMatrix<f64, N, N>, d: f64, structure: &Structure<N>) -> bool {
         let s = structure;
-        if s.leading && s.n_core + 1 == N && s.n_core <= DIRECT_MAX {
+        if s.is_direct() {
             self.structure = *s;
             return self.invert_leading(jac, d);
         }
@@ -335,9 +335,10 @@ impl<const N: usize> StructuredLu<N> {
                 inv[k][j] *= scale;
             }
             let (pa, pi) = (a[k], inv[k]);
+            // No zero skipped: the lanes run the same operations branch-free.
             for r in 0..c {
                 let m = a[r][k];
-                if r != k && m != 0.0 {
+                if r != k {
                     for j in 0..c {
                         a[r][j] -= m * pa[j];
                         inv[r][j] -= m * pi[j];
@@ -636,7 +637,7 @@ mod tests {
                 w[(i, i)] += d;
             }
             let lu = StructuredLu::factor(&j, d, &s).unwrap();
-            assert!(lu.inverse().is_some());
+            assert!(lu.direct.is_some());
             let r = SVector::<f64, 5>::new(1e-3, 0.2, 3e5, -2e5, 1e-6);
             let mut u = r;
             lu.solve_mut(&mut u);

@@ -134,12 +134,28 @@ impl<const N: usize, const K: usize, T: RosenbrockScheme<K>> Rosenbrock<N, K, T>
         h: f64,
         stats: &mut Stats,
     ) -> bool {
+        self.prepare_jacobian(at, stats);
+        self.work.factor(T::TABLEAU.gamma, h)
+    }
+
+    /// [`Self::prepare`] but the factorisation, which the caller does
+    /// (counted here).
+    #[inline]
+    pub(crate) fn prepare_jacobian<S: OdeSystem<N>>(
+        &mut self,
+        at: StepStart<'_, N, S>,
+        stats: &mut Stats,
+    ) {
         if !self.jac_valid {
             let jac = at.system.jacobian(at.t, at.y);
             self.set_jacobian(at.system, at.t, at.y, jac, stats);
         }
         stats.lu_decompositions += 1;
-        self.work.factor(T::TABLEAU.gamma, h)
+    }
+
+    /// The work space, to factorise W in.
+    pub(crate) fn work_mut(&mut self) -> &mut RosenbrockWork<N, K> {
+        &mut self.work
     }
 
     /// The work space: Jacobian, factors, stages of the last trial.

@@ -10,7 +10,7 @@ mod result;
 use crate::analysis::{AnalysisError, SnType};
 use crate::design;
 use crate::outcome::{Outcomes, SimOutcome};
-use crate::runner::run_ordered_with;
+use crate::runner::{run_ordered_lanes, run_ordered_with, RunRecord};
 use crate::store::{self, RunWriter, StoreError};
 use crate::study::Study;
 use crate::taguchi::{analyze_with, Analysis, AnalyzeOptions};
@@ -106,6 +106,9 @@ pub struct SweepOptions {
     /// profiles; the same results bit for bit). Off for benchmarks of
     /// integration throughput (`pneuma sweep --no-reuse`).
     pub reuse: bool,
+    /// Integrate the uncoupled runs' axes in batches on SIMD lanes (the
+    /// same results bit for bit; `pneuma sweep --no-lanes` turns it off).
+    pub lanes: bool,
 }
 
 /// Responses closer than this are not distinguishable by the solver: a
@@ -153,19 +156,21 @@ pub fn sweep(
     let mut finished = resumed_runs;
     progress(finished, total);
     let cache = options.reuse.then(|| AxisCache::new(DEFAULT_REUSE_BUDGET));
-    run_ordered_with(
-        study,
-        resumed_runs + 1..total + 1,
-        |r| study.run_spec(r),
-        cache.as_ref(),
-        |rec| -> Result<(), StoreError> {
-            writer.write(study, &rec)?;
-            outcomes.push(study, &rec);
-            finished += 1;
-            progress(finished, total);
-            Ok(())
-        },
-    )?;
+    let sink = |rec: RunRecord| -> Result<(), StoreError> {
+        writer.write(study, &rec)?;
+        outcomes.push(study, &rec);
+        finished += 1;
+        progress(finished, total);
+        Ok(())
+    };
+    let todo = resumed_runs + 1..total + 1;
+    let spec_of = |r| study.run_spec(r);
+    if options.lanes {
+        let isa = pneuma_core::ode::Isa::detect();
+        run_ordered_lanes(study, todo, spec_of, cache.as_ref(), isa, sink)?;
+    } else {
+        run_ordered_with(study, todo, spec_of, cache.as_ref(), sink)?;
+    }
     writer.sync()?;
     finish_with_grid(study, outcomes, resumed_runs, grid.as_ref())
 }
