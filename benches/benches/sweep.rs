@@ -3,7 +3,9 @@
 //! alone (S/N, response tables, both ANOVAs) on an L9 and an L27.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use pneuma_core::simulate::{AxisCache, DEFAULT_REUSE_BUDGET};
+use pneuma_core::ode::Isa;
+use pneuma_core::simulate::{simulate_many, AxisCache, DEFAULT_REUSE_BUDGET};
+use pneuma_core::Params;
 use pneuma_doe::analysis::SnType;
 use pneuma_doe::analyze;
 use pneuma_doe::design::orthogonal;
@@ -183,5 +185,39 @@ fn reuse(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, sweeps, analysis, grid, reuse);
+/// Integration throughput of the lanes: the moving designs of the 6,561
+/// grid (every 8th of them, to keep a sample short), reuse off, on one
+/// thread: the scalar path against the lanes on each instruction set this
+/// CPU has. Time per iteration / designs = µs per design per core.
+fn lanes(c: &mut Criterion) {
+    let path = Path::new(STUDIES).join("grid-6561.toml");
+    let study = Study::from_file(&path).expect("grid-6561");
+    let designs: Vec<Params> = (1..=study.run_count())
+        .map(|r| study.params(&study.run_spec(r).unwrap(), 0).unwrap())
+        .collect();
+    let moving: Vec<Params> = simulate_many(&designs, None, Some(Isa::detect()))
+        .into_iter()
+        .zip(designs)
+        .filter(|(r, _)| r.as_ref().is_ok_and(|r| r.metrics.moved))
+        .map(|(_, p)| p)
+        .step_by(8)
+        .collect();
+    eprintln!("lanes: {} moving designs (every 8th)", moving.len());
+    let mut g = c.benchmark_group("lanes");
+    g.sample_size(10);
+    g.measurement_time(Duration::from_secs(10));
+    let isas = Isa::ALL.into_iter().filter(|i| i.available());
+    for isa in std::iter::once(None).chain(isas.map(Some)) {
+        let label = format!(
+            "grid-6561-moving/{}",
+            isa.map_or("scalar", |i: Isa| i.name())
+        );
+        g.bench_function(label, |b| {
+            b.iter(|| black_box(simulate_many(&moving, None, isa)))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, sweeps, analysis, grid, reuse, lanes);
 criterion_main!(benches);

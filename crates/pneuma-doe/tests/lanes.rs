@@ -1,0 +1,62 @@
+//! A sweep with its runs batched on SIMD lanes writes the same runs.csv,
+//! byte for byte, as one run at a time: at 1 and 2 threads, with axis
+//! reuse on and off.
+
+use pneuma_doe::study::Study;
+use pneuma_doe::sweep::{sweep, SweepOptions};
+use std::path::Path;
+
+const STUDIES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../studies");
+
+fn runs_csv(study: &Study, threads: usize, reuse: bool, lanes: bool) -> Vec<u8> {
+    let dir = std::env::temp_dir().join(format!(
+        "pneuma-lanes-test-{}-{threads}-{reuse}-{lanes}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    let options = SweepOptions {
+        out_dir: dir.clone(),
+        resume: false,
+        check_full: false,
+        reuse,
+        lanes,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| sweep(study, &options, |_, _| {}))
+        .expect("sweep");
+    let bytes = std::fs::read(dir.join("runs.csv")).expect("runs.csv");
+    let _ = std::fs::remove_dir_all(&dir);
+    bytes
+}
+
+#[test]
+fn runs_csv_is_the_same_with_lanes_on_and_off_at_1_and_2_threads() {
+    let path = Path::new(STUDIES).join("grid-729.toml");
+    let study = Study::from_file(&path).expect("grid-729");
+    let scalar = runs_csv(&study, 1, false, false);
+    assert_eq!(scalar.iter().filter(|&&b| b == b'\n').count(), 730);
+    for threads in [1, 2] {
+        for reuse in [false, true] {
+            assert!(
+                runs_csv(&study, threads, reuse, true) == scalar,
+                "lanes, {threads} threads, reuse {reuse}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_study_with_noise_conditions_and_failures_is_the_same_on_lanes() {
+    // The robust L9 with its noise conditions (four simulations a run), on
+    // a step budget that makes some of them fail.
+    let text = std::fs::read_to_string(Path::new(STUDIES).join("robust.toml")).expect("robust");
+    let text = text.replace("[base]", "[base]\nsimulation.max_steps = 300");
+    let study = Study::from_toml(&text, Path::new(STUDIES)).expect("robust with a budget");
+    let scalar = runs_csv(&study, 1, true, false);
+    let failed = String::from_utf8_lossy(&scalar).matches("failed").count();
+    assert!(failed > 0, "no run failed");
+    assert!(runs_csv(&study, 2, true, true) == scalar);
+}
