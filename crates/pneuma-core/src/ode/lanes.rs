@@ -544,36 +544,7 @@ fn invert_lanes<const N: usize, const L: usize>(
     }
     let mut regular = [true; L];
     for k in 0..c {
-        let mut p = [k; L];
-        let mut best = [0.0; L];
-        for l in 0..L {
-            best[l] = a[k][k][l].abs();
-        }
-        for r in k + 1..c {
-            for l in 0..L {
-                let v = a[r][k][l].abs();
-                if v > best[l] {
-                    best[l] = v;
-                    p[l] = r;
-                }
-            }
-        }
-        for l in 0..L {
-            regular[l] &= best[l] != 0.0;
-        }
-        for r in k + 1..c {
-            for j in 0..c {
-                for l in 0..L {
-                    let swap = p[l] == r;
-                    let (x, y) = (a[k][j][l], a[r][j][l]);
-                    a[k][j][l] = if swap { y } else { x };
-                    a[r][j][l] = if swap { x } else { y };
-                    let (x, y) = (inv[k][j][l], inv[r][j][l]);
-                    inv[k][j][l] = if swap { y } else { x };
-                    inv[r][j][l] = if swap { x } else { y };
-                }
-            }
-        }
+        pivot_lanes(k, c, &mut a, &mut inv, &mut regular);
         let mut scale = [0.0; L];
         for l in 0..L {
             scale[l] = 1.0 / a[k][k][l];
@@ -613,6 +584,51 @@ fn invert_lanes<const N: usize, const L: usize>(
     inv[c][c] = inv_d;
     *out = inv;
     regular
+}
+
+/// Step `k` of the partial pivoting of `invert_lanes` in each lane: the
+/// first row of largest |a_rk| (r ≥ k, r < c) interchanged with row k, in
+/// `a` and `inv`; `regular` false where that pivot is zero.
+// Index loops: the textbook form of the elimination, lane by lane.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn pivot_lanes<const N: usize, const L: usize>(
+    k: usize,
+    c: usize,
+    a: &mut [[[f64; L]; N]; N],
+    inv: &mut [[[f64; L]; N]; N],
+    regular: &mut [bool; L],
+) {
+    let mut p = [k; L];
+    let mut best = [0.0; L];
+    for l in 0..L {
+        best[l] = a[k][k][l].abs();
+    }
+    for r in k + 1..c {
+        for l in 0..L {
+            let v = a[r][k][l].abs();
+            if v > best[l] {
+                best[l] = v;
+                p[l] = r;
+            }
+        }
+    }
+    for l in 0..L {
+        regular[l] &= best[l] != 0.0;
+    }
+    for r in k + 1..c {
+        for j in 0..c {
+            for l in 0..L {
+                let swap = p[l] == r;
+                let (x, y) = (a[k][j][l], a[r][j][l]);
+                a[k][j][l] = if swap { y } else { x };
+                a[r][j][l] = if swap { x } else { y };
+                let (x, y) = (inv[k][j][l], inv[r][j][l]);
+                inv[k][j][l] = if swap { y } else { x };
+                inv[r][j][l] = if swap { x } else { y };
+            }
+        }
+    }
 }
 
 /// The next problem of `queue` that needs a lane (the others' outcomes go
@@ -660,7 +676,7 @@ fn stage_round<const N: usize, const K: usize, T, S, const L: usize>(
                 if a != 0.0 {
                     for c in 0..N {
                         for l in 0..L {
-                            yi[c][l] = a * soa.u[j][c][l] + yi[c][l];
+                            yi[c][l] += a * soa.u[j][c][l];
                         }
                     }
                 }
@@ -676,7 +692,9 @@ fn stage_round<const N: usize, const K: usize, T, S, const L: usize>(
                     rhs[c][l] = r[c];
                 }
             }
-            soa.y_last = yi;
+            if i == K - 1 {
+                soa.y_last = yi;
+            }
             rhs
         };
         for j in 0..i {
@@ -688,7 +706,7 @@ fn stage_round<const N: usize, const K: usize, T, S, const L: usize>(
                 }
                 for k in 0..N {
                     for l in 0..L {
-                        rhs[k][l] = s[l] * soa.u[j][k][l] + rhs[k][l];
+                        rhs[k][l] += s[l] * soa.u[j][k][l];
                     }
                 }
             }
@@ -697,7 +715,7 @@ fn stage_round<const N: usize, const K: usize, T, S, const L: usize>(
             for l in (0..L).filter(|&l| soa.has_ft[l]) {
                 let s = tab.gamma_sum[i] * soa.h[l];
                 for k in 0..N {
-                    rhs[k][l] = s * soa.ft[k][l] + rhs[k][l];
+                    rhs[k][l] += s * soa.ft[k][l];
                 }
             }
         }
@@ -790,7 +808,7 @@ fn combine_end<const N: usize, const K: usize, const L: usize>(
             if m != 0.0 {
                 for k in 0..N {
                     for l in 0..L {
-                        soa.y1[k][l] = m * soa.u[i][k][l] + soa.y1[k][l];
+                        soa.y1[k][l] += m * soa.u[i][k][l];
                     }
                 }
             }
@@ -802,7 +820,7 @@ fn combine_end<const N: usize, const K: usize, const L: usize>(
         if e != 0.0 {
             for k in 0..N {
                 for l in 0..L {
-                    soa.err[k][l] = e * soa.u[i][k][l] + soa.err[k][l];
+                    soa.err[k][l] += e * soa.u[i][k][l];
                 }
             }
         }

@@ -323,7 +323,7 @@ pub(crate) fn stages<const N: usize, const S: usize, Sys: OdeSystem<N>>(
                 let a = tab.a[i][j];
                 if a != 0.0 {
                     for c in 0..N {
-                        yi[c] = a * u[j][c] + yi[c];
+                        yi[c] += a * u[j][c];
                     }
                 }
             }
@@ -337,14 +337,14 @@ pub(crate) fn stages<const N: usize, const S: usize, Sys: OdeSystem<N>>(
             if c != 0.0 {
                 let s = c * inv_h;
                 for k in 0..N {
-                    rhs[k] = s * u[j][k] + rhs[k];
+                    rhs[k] += s * u[j][k];
                 }
             }
         }
         if *has_ft && tab.gamma_sum[i] != 0.0 {
             let s = tab.gamma_sum[i] * h;
             for k in 0..N {
-                rhs[k] = s * ft[k] + rhs[k];
+                rhs[k] += s * ft[k];
             }
         }
         lu.solve_mut(&mut rhs);
@@ -361,7 +361,7 @@ pub(crate) fn stages<const N: usize, const S: usize, Sys: OdeSystem<N>>(
         for i in 0..S {
             if tab.m[i] != 0.0 {
                 for k in 0..N {
-                    y1[k] = tab.m[i] * u[i][k] + y1[k];
+                    y1[k] += tab.m[i] * u[i][k];
                 }
             }
         }
@@ -383,7 +383,7 @@ pub(crate) fn error_estimate<const N: usize, const S: usize>(
         let e = tab.e[i];
         if e != 0.0 {
             for k in 0..N {
-                err[k] = e * u[i][k] + err[k];
+                err[k] += e * u[i][k];
             }
         }
     }
