@@ -56,6 +56,17 @@ impl Isa {
             .unwrap_or(Isa::Sse2)
     }
 
+    /// The one sweeps use: AVX2 where the CPU has it (measured faster than
+    /// AVX-512's 8 lanes on this project's machine: their work arrays
+    /// outgrow the registers), else SSE2.
+    pub fn preferred() -> Isa {
+        if Isa::Avx2.available() {
+            Isa::Avx2
+        } else {
+            Isa::Sse2
+        }
+    }
+
     /// Whether this CPU has it.
     pub fn available(self) -> bool {
         #[cfg(target_arch = "x86_64")]

@@ -166,7 +166,7 @@ pub fn sweep(
     let todo = resumed_runs + 1..total + 1;
     let spec_of = |r| study.run_spec(r);
     if options.lanes {
-        let isa = pneuma_core::ode::Isa::detect();
+        let isa = pneuma_core::ode::Isa::preferred();
         run_ordered_lanes(study, todo, spec_of, cache.as_ref(), isa, sink)?;
     } else {
         run_ordered_with(study, todo, spec_of, cache.as_ref(), sink)?;
