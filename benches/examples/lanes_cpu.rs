@@ -18,7 +18,9 @@ fn cpu_ns() -> u64 {
 }
 
 fn main() {
-    let mut args = std::env::args().skip(1).map(|a| a.parse::<usize>().expect("a count"));
+    let mut args = std::env::args()
+        .skip(1)
+        .map(|a| a.parse::<usize>().expect("a count"));
     let step = args.next().unwrap_or(4);
     let reps = args.next().unwrap_or(3);
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../studies/grid-6561.toml");
@@ -45,7 +47,10 @@ fn main() {
             best[k] = best[k].min(us);
         }
     }
-    println!("{} moving designs (every {step}th), best of {reps}, CPU µs per design:", moving.len());
+    println!(
+        "{} moving designs (every {step}th), best of {reps}, CPU µs per design:",
+        moving.len()
+    );
     for (isa, us) in variants.iter().zip(&best) {
         let name = isa.map_or("scalar", |i| i.name());
         println!("  {name:>7}: {us:8.1} µs  ({:.2}x scalar)", best[0] / us);

@@ -122,7 +122,14 @@ fn killed_sweep_resumes_to_identical_files() {
             // Without axis reuse, so that the sweep lasts long enough to be
             // killed part-way, and without lanes, whose batches of 64 runs
             // arrive at once (its files are the same bytes either way).
-            .args(["sweep", "-q", "--no-plots", "--no-reuse", "--no-lanes", "--out"])
+            .args([
+                "sweep",
+                "-q",
+                "--no-plots",
+                "--no-reuse",
+                "--no-lanes",
+                "--out",
+            ])
             .arg(&out)
             .arg(&study)
             .env("RAYON_NUM_THREADS", "1")

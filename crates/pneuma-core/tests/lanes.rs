@@ -81,7 +81,11 @@ fn grid_729_is_bit_identical_on_every_isa() {
         .iter()
         .filter(|r| r.as_ref().is_ok_and(|r| r.metrics.moved))
         .count();
-    assert!(moved > 0 && moved < runs.len(), "{moved} of {} moved", runs.len());
+    assert!(
+        moved > 0 && moved < runs.len(),
+        "{moved} of {} moved",
+        runs.len()
+    );
 }
 
 #[test]

@@ -234,7 +234,8 @@ fn lane_steps_allocate_nothing() {
         let (long, long_steps) = lane_allocations(&paper, isa, 5.0);
         assert!(long_steps > short_steps + 100, "{long_steps} {short_steps}");
         assert_eq!(
-            long, short,
+            long,
+            short,
             "{}: {long} allocations in {long_steps} steps, {short} in {short_steps}",
             isa.name()
         );

@@ -26,7 +26,9 @@ use super::error::SolverError;
 use super::method::{StepMethod, StepStart, Trial};
 use super::options::{Method, SolverOptions, Stats};
 use super::problem::OdeSystem;
-use super::rosenbrock::{stiffly_accurate, Rodas4, Rodas4p2, Rodas5p, Rosenbrock, RosenbrockScheme};
+use super::rosenbrock::{
+    stiffly_accurate, Rodas4, Rodas4p2, Rodas5p, Rosenbrock, RosenbrockScheme,
+};
 use super::solver::{
     check_budget, clip_to_end, failure_error, start, too_small, unusable, Failure, MAX_SINGULAR,
 };
@@ -449,7 +451,13 @@ where
                 }
             }
         }
-        let direct = factor_round(T::TABLEAU.gamma, &mut soa, &mut lanes, &mut ready, &mut outcomes);
+        let direct = factor_round(
+            T::TABLEAU.gamma,
+            &mut soa,
+            &mut lanes,
+            &mut ready,
+            &mut outcomes,
+        );
         if !ready.contains(&true) {
             continue;
         }
@@ -495,10 +503,11 @@ where
     S: OdeSystem<N>,
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
-    let direct = lanes
-        .iter()
-        .zip(&*ready)
-        .all(|(lane, &r)| !r || lane.as_ref().is_some_and(|l| l.method.work().structure.is_direct()));
+    let direct = lanes.iter().zip(&*ready).all(|(lane, &r)| {
+        !r || lane
+            .as_ref()
+            .is_some_and(|l| l.method.work().structure.is_direct())
+    });
     let mut regular = [true; L];
     for (l, slot) in lanes.iter_mut().enumerate() {
         let Some(lane) = slot.as_mut().filter(|_| ready[l]) else {
@@ -835,5 +844,110 @@ fn combine_end<const N: usize, const K: usize, const L: usize>(
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ode::integrate;
+    use crate::ode::problems::{Analytic, Hires, Robertson, VanDerPol};
+    use std::ops::ControlFlow;
+
+    /// Every problem alone through `integrate`, and all of them on the
+    /// lanes of every available ISA: the same steps (as text: shortest
+    /// round-trip f64s) and the same counters or errors.
+    fn assert_same<const N: usize, S: OdeSystem<N>>(
+        method: Method,
+        problems: &[LaneProblem<'_, N, S>],
+    ) where
+        Const<N>: DimMin<Const<N>, Output = Const<N>>,
+    {
+        let scalar: Vec<(Vec<String>, String)> = problems
+            .iter()
+            .map(|p| {
+                let mut steps = Vec::new();
+                let r = integrate(method, p.system, p.t0, p.y0, p.t_end, &p.options, |s| {
+                    steps.push(format!("{s:?}"));
+                    ControlFlow::Continue(())
+                });
+                (steps, format!("{r:?}"))
+            })
+            .collect();
+        for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
+            let mut steps = vec![Vec::new(); problems.len()];
+            let out = integrate_lanes(method, isa, problems, |i, s| {
+                steps[i].push(format!("{s:?}"))
+            })
+            .expect("a Rosenbrock method");
+            for (i, ((s, r), (ls, lr))) in scalar.iter().zip(steps.iter().zip(&out)).enumerate() {
+                assert_eq!(s, ls, "{method} {} problem {i}: steps", isa.name());
+                assert_eq!(r, &format!("{lr:?}"), "{method} {} problem {i}", isa.name());
+            }
+        }
+    }
+
+    fn problem<const N: usize, S>(
+        system: &S,
+        y0: SVector<f64, N>,
+        t_end: f64,
+        rtol: f64,
+    ) -> LaneProblem<'_, N, S> {
+        LaneProblem {
+            system,
+            t0: 0.0,
+            y0,
+            t_end,
+            options: SolverOptions::uniform(rtol, rtol * 1e-3),
+        }
+    }
+
+    // Dense Jacobians (no direct structure: W factorised lane by lane), a
+    // non-autonomous system (the f_t terms), step budgets that run out,
+    // zero and invalid intervals, more problems than lanes.
+    #[test]
+    fn lanes_take_the_scalar_steps_on_the_test_problems() {
+        for method in [Method::Rodas4, Method::Rodas4p2, Method::Rodas5p] {
+            let a = Analytic;
+            let mut ps: Vec<_> = (0..7)
+                .map(|k| {
+                    problem(
+                        &a,
+                        Analytic::exact(0.0) * (1.0 + 0.1 * k as f64),
+                        1.0 + k as f64,
+                        1e-6,
+                    )
+                })
+                .collect();
+            ps.push(problem(&a, Analytic::exact(0.0), 0.0, 1e-6));
+            ps.push(problem(&a, Analytic::exact(0.0), -1.0, 1e-6));
+            ps[2].options = ps[2].options.with_max_steps(7);
+            assert_same(method, &ps);
+            let v = VanDerPol;
+            let ps: Vec<_> = (0..5)
+                .map(|k| {
+                    problem(
+                        &v,
+                        VanDerPol::initial_state(),
+                        0.5 + 0.4 * k as f64,
+                        10f64.powi(-4 - k),
+                    )
+                })
+                .collect();
+            assert_same(method, &ps);
+            let r = Robertson;
+            let ps: Vec<_> = (0..3)
+                .map(|k| problem(&r, Robertson::initial_state(), 10f64.powi(k * 3), 1e-6))
+                .collect();
+            assert_same(method, &ps);
+            let h = Hires;
+            assert_same(
+                method,
+                &[problem(&h, Hires::initial_state(), 321.8122, 1e-7)],
+            );
+        }
+        assert!(
+            integrate_lanes::<3, Analytic>(Method::Dopri5, Isa::Sse2, &[], |_, _| {}).is_none()
+        );
     }
 }

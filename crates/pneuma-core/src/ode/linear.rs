@@ -646,7 +646,9 @@ mod tests {
             // scale on which the error test weighs the stages.
             let expect = w.lu().solve(&r).unwrap();
             let sc = [1.0, 1e-2, 1e-6, 1e-6, 1.0];
-            let size = (0..5).map(|i| (sc[i] * expect[i]).abs()).fold(0.0, f64::max);
+            let size = (0..5)
+                .map(|i| (sc[i] * expect[i]).abs())
+                .fold(0.0, f64::max);
             let mut by_lu = r;
             StructuredLu::factor(&j, d, &Structure::dense())
                 .unwrap()

@@ -85,7 +85,8 @@ impl<const N: usize, const K: usize> RosenbrockWork<N, K> {
     /// W = I/(γh) − J factorised into `lu`; false if it is singular.
     #[inline]
     pub(crate) fn factor(&mut self, gamma: f64, h: f64) -> bool {
-        self.lu.refactor(&self.jac, 1.0 / (gamma * h), &self.structure)
+        self.lu
+            .refactor(&self.jac, 1.0 / (gamma * h), &self.structure)
     }
 }
 

@@ -189,8 +189,10 @@ where
         .iter()
         .map(|_| AxisTracker::with_position_cap(POSITION_CAP))
         .collect();
-    let stats = integrate_lanes(jobs[0].method, isa, &problems, |i, s| trackers[i].observe(s))
-        .expect("only Rosenbrock methods go on the lanes");
+    let stats = integrate_lanes(jobs[0].method, isa, &problems, |i, s| {
+        trackers[i].observe(s)
+    })
+    .expect("only Rosenbrock methods go on the lanes");
     stats
         .into_iter()
         .zip(trackers)
