@@ -5,11 +5,17 @@ use super::chamber::{
     cap_side, rod_side, CapChamber, ChamberGas, PistonMotion, PortFlow, PressureRate, RodChamber,
 };
 use super::control::proportional_voltage;
-use super::friction::friction;
-use super::valve::{chamber_flows, spool_opening, ChamberFlows};
+use super::friction::FrictionLaw;
+use super::valve::{ChamberFlows, ValveLaw};
 use crate::params::{Cylinder, EndStops, Gas};
 
 /// Everything about one axis that does not change during a run.
+///
+/// Built by [`AxisModel::new`], which also derives the constants the rates
+/// use (reciprocals, C rho0 products): the public fields are read-only
+/// after that. The derived constants are not serialised, so the
+/// serialisation (the sweep's reuse key) is the parameters alone; they are
+/// a function of them, so equal parameters mean equal rates.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct AxisModel {
     /// The cylinder, valve, friction and gain of the axis (SI).
@@ -36,6 +42,20 @@ pub struct AxisModel {
     pub seal_opposes_motion: bool,
     /// Spool state present (R3 first-order lag).
     pub lag: bool,
+    /// What the rates need, derived from the fields above.
+    #[serde(skip)]
+    derived: Derived,
+}
+
+/// The constants of an axis's rates, derived once from its parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Derived {
+    friction: FrictionLaw,
+    valve: ValveLaw,
+    /// (A1 - A2) P_atm (N), the atmospheric force on the rod annulus.
+    atmosphere_force: f64,
+    /// 1 / tau of the spool lag (1/s), 0 without lag.
+    inv_time_constant: f64,
 }
 
 /// Local state of one axis: position, velocity, the two pressures and
@@ -93,19 +113,33 @@ impl AxisModel {
         rod_atmosphere: bool,
         seal_opposes_motion: bool,
     ) -> Self {
+        let lag = cyl.valve.time_constant > 0.0;
+        let p_atm = gas.atmospheric_pressure;
+        let rho0 = gas.reference_density;
+        let derived = Derived {
+            friction: FrictionLaw::new(&cyl.friction, seal_opposes_motion),
+            valve: ValveLaw::new(&cyl.valve, rho0),
+            atmosphere_force: (cyl.area_cap - cyl.area_rod) * p_atm,
+            inv_time_constant: if lag {
+                1.0 / cyl.valve.time_constant
+            } else {
+                0.0
+            },
+        };
         AxisModel {
             cyl: cyl.clone(),
             reference,
-            p_atm: gas.atmospheric_pressure,
+            p_atm,
             kappa: gas.kappa,
             r_t0: gas.gas_constant * gas.temperature,
-            rho0: gas.reference_density,
+            rho0,
             stop_stiffness: stops.stiffness,
             stop_damping: stops.damping,
             stop_push_only: stops.push_only,
             rod_atmosphere,
             seal_opposes_motion,
-            lag: cyl.valve.time_constant > 0.0,
+            lag,
+            derived,
         }
     }
 
@@ -135,7 +169,7 @@ impl AxisModel {
     pub fn commanded_spool(&self, x: f64) -> (f64, f64, f64) {
         let valve = &self.cyl.valve;
         let (u, du_dx) = proportional_voltage(self.cyl.gain, self.reference, x, valve.max_voltage);
-        let (xr, dxr_du) = spool_opening(u, valve);
+        let (xr, dxr_du) = self.derived.valve.spool_opening(u);
         (xr, dxr_du * du_dx, u)
     }
 
@@ -168,11 +202,8 @@ impl AxisModel {
     #[inline(always)]
     fn spool_rate(&self, s: &AxisState, xr_cmd: f64, dxr_cmd_dx: f64) -> (f64, [f64; 5]) {
         if self.lag {
-            let tau = self.cyl.valve.time_constant;
-            (
-                (xr_cmd - s.xr) / tau,
-                [dxr_cmd_dx / tau, 0.0, 0.0, 0.0, -1.0 / tau],
-            )
+            let k = self.derived.inv_time_constant;
+            ((xr_cmd - s.xr) * k, [dxr_cmd_dx * k, 0.0, 0.0, 0.0, -k])
         } else {
             (0.0, [0.0; 5])
         }
@@ -183,15 +214,10 @@ impl AxisModel {
     #[inline(always)]
     fn chambers(&self, s: &AxisState, xr: f64) -> (ChamberFlows, PressureRate, PressureRate) {
         let c = &self.cyl;
-        let fl = chamber_flows(
-            xr,
-            s.p1,
-            s.p2,
-            c.supply_pressure,
-            self.p_atm,
-            self.rho0,
-            &c.valve,
-        );
+        let fl = self
+            .derived
+            .valve
+            .chamber_flows(xr, s.p1, s.p2, c.supply_pressure, self.p_atm);
         let gas = ChamberGas {
             kappa: self.kappa,
             r_t0: self.r_t0,
@@ -238,12 +264,12 @@ impl AxisModel {
             (xr_cmd, dxr_cmd_dx)
         };
         let (fl, cap, rod) = self.chambers(s, xr);
-        let fr = friction(s.v, s.p1, s.p2, &c.friction, self.seal_opposes_motion);
+        let fr = self.derived.friction.force(s.v, s.p1, s.p2);
         let (f_end, dfe_dx, dfe_dv) = self.end_stop(s.x, s.v);
 
         let mut force = c.area_cap * s.p1 - c.area_rod * s.p2 - fr.force + f_end;
         if self.rod_atmosphere {
-            force -= (c.area_cap - c.area_rod) * self.p_atm;
+            force -= self.derived.atmosphere_force;
         }
         // Derivatives of the flows through x_r: via x (static) or the xr state (lag).
         let (via_x, via_xr) = if self.lag { (0.0, 1.0) } else { (dxr_dx, 0.0) };

@@ -57,6 +57,8 @@ pub struct AxisSystem<const M: usize> {
     pub axis: AxisModel,
     /// Moving mass (kg): M_L + m_a + M_b + m_b for A, M_L + m_b for B.
     pub mass: f64,
+    /// 1 / mass (1/kg).
+    inv_mass: f64,
 }
 
 impl<const M: usize> AxisSystem<M> {
@@ -67,7 +69,11 @@ impl<const M: usize> AxisSystem<M> {
             if axis.lag { AXIS_LAG } else { AXIS_STATIC },
             "an axis has 5 states, 6 with spool lag"
         );
-        AxisSystem { axis, mass }
+        AxisSystem {
+            axis,
+            mass,
+            inv_mass: 1.0 / mass,
+        }
     }
 
     /// At rest at x = 0, both chambers at atmospheric pressure, no air
@@ -99,7 +105,7 @@ impl<const M: usize> AxisSystem<M> {
     fn rhs_from(&self, y: &SVector<f64, M>, r: &AxisRates) -> SVector<f64, M> {
         let mut d = SVector::zeros();
         d[axis_idx::X] = y[axis_idx::V];
-        d[axis_idx::V] = r.force / self.mass;
+        d[axis_idx::V] = r.force * self.inv_mass;
         d[axis_idx::P1] = r.dp1;
         d[axis_idx::P2] = r.dp2;
         d[axis_idx::air(M)] = r.air;
@@ -113,7 +119,7 @@ impl<const M: usize> AxisSystem<M> {
     fn jacobian_from(&self, r: &AxisRates) -> SMatrix<f64, M, M> {
         let mut j = SMatrix::<f64, M, M>::zeros();
         let n_local = if M == AXIS_LAG { 5 } else { 4 };
-        let inv_mass = 1.0 / self.mass;
+        let inv_mass = self.inv_mass;
         j[(axis_idx::X, axis_idx::V)] = 1.0;
         for (k, &col) in LOCAL.iter().enumerate().take(n_local) {
             j[(axis_idx::V, col)] = inv_mass * r.j_force[k];

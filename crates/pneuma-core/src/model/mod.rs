@@ -17,8 +17,10 @@ pub use chamber::{
     cap_side, rod_side, CapChamber, ChamberGas, PistonMotion, PortFlow, PressureRate, RodChamber,
 };
 pub use control::{proportional_voltage, split_reference};
-pub use friction::{friction, FrictionForce};
-pub use valve::{chamber_flows, flow_function, signed_flow, spool_opening, ChamberFlows, Flow};
+pub use friction::{friction, FrictionForce, FrictionLaw};
+pub use valve::{
+    chamber_flows, flow_function, signed_flow, spool_opening, ChamberFlows, Flow, FlowLaw, ValveLaw,
+};
 
 use crate::config::ConfigError;
 use crate::ode::OdeSystem;
@@ -83,12 +85,12 @@ pub struct PneumaticModel<const N: usize> {
     pub a: AxisModel,
     /// Axis B (fine, carried by A's rod).
     pub b: AxisModel,
-    /// Paper eqs. 5-6 inertia of axis A: M_L + m_a + M_b + m_b (kg).
-    mass_paper_a: f64,
-    /// Paper eq. 6 and coupled: M_L + m_b (kg).
-    mass_b: f64,
-    /// Coupled: m_a + M_b (kg).
-    mass_a_coupled: f64,
+    /// 1 / the paper eqs. 5-6 inertia of axis A, M_L + m_a + M_b + m_b (1/kg).
+    inv_mass_paper_a: f64,
+    /// 1 / (M_L + m_b), paper eq. 6 and coupled (1/kg).
+    inv_mass_b: f64,
+    /// 1 / (m_a + M_b), coupled (1/kg).
+    inv_mass_a_coupled: f64,
     coupled: bool,
 }
 
@@ -123,9 +125,9 @@ impl<const N: usize> PneumaticModel<N> {
         Ok(PneumaticModel {
             a,
             b,
-            mass_paper_a: p.load_mass + ma + p.barrel_mass_b + mb,
-            mass_b: p.load_mass + mb,
-            mass_a_coupled: ma + p.barrel_mass_b,
+            inv_mass_paper_a: 1.0 / (p.load_mass + ma + p.barrel_mass_b + mb),
+            inv_mass_b: 1.0 / (p.load_mass + mb),
+            inv_mass_a_coupled: 1.0 / (ma + p.barrel_mass_b),
             coupled: opts.coupled,
         })
     }
@@ -170,10 +172,10 @@ impl<const N: usize> PneumaticModel<N> {
     #[inline]
     fn accelerations(&self, fa: f64, fb: f64) -> (f64, f64) {
         if self.coupled {
-            let aa = (fa - fb) / self.mass_a_coupled;
-            (aa, fb / self.mass_b - aa)
+            let aa = (fa - fb) * self.inv_mass_a_coupled;
+            (aa, fb * self.inv_mass_b - aa)
         } else {
-            (fa / self.mass_paper_a, fb / self.mass_b)
+            (fa * self.inv_mass_paper_a, fb * self.inv_mass_b)
         }
     }
 }
@@ -259,10 +261,10 @@ impl<const N: usize> PneumaticModel<N> {
         }
         // Accelerations are linear in the two forces.
         let (daa_dfa, daa_dfb, dab_dfa, dab_dfb) = if self.coupled {
-            let ia = 1.0 / self.mass_a_coupled;
-            (ia, -ia, -ia, 1.0 / self.mass_b + ia)
+            let ia = self.inv_mass_a_coupled;
+            (ia, -ia, -ia, self.inv_mass_b + ia)
         } else {
-            (1.0 / self.mass_paper_a, 0.0, 0.0, 1.0 / self.mass_b)
+            (self.inv_mass_paper_a, 0.0, 0.0, self.inv_mass_b)
         };
         for k in 0..n_local {
             j[(idx::V_A, COLS_A[k])] += daa_dfa * ra.j_force[k];
