@@ -111,44 +111,7 @@ impl Signal<'_> {
     fn may_turn<const N: usize>(self, s: &DenseStep<N>) -> bool {
         self.slope(s, s.t0()) * self.slope(s, s.t1()) <= 0.0
     }
-
-    /// Bounds (lo, hi) of every value the signal's interpolant takes in
-    /// the step, or in any part of it, as evaluated in floating point: with
-    /// θ^k in [0, 1], a_0 + Σ min(a_k, 0) <= y(θ) <= a_0 + Σ max(a_k, 0),
-    /// widened by [`HULL_MARGIN`] of Σ |a_k| (any evaluation's round-off,
-    /// a re-expansion on a sub-interval's included, is below 1e-14 of it),
-    /// and the step's stored end value. A step whose hull cannot change a
-    /// result is not evaluated inside: the results are the same bits.
-    #[inline]
-    fn hull<const N: usize>(self, s: &DenseStep<N>) -> (f64, f64) {
-        let c = s.coefficients();
-        let (mut lo, mut hi, mut size) = (0.0, 0.0, 0.0);
-        for &i in self.0 {
-            let a0 = c[0][i];
-            lo += a0;
-            hi += a0;
-            size += a0.abs();
-            for ck in &c[1..] {
-                let a = ck[i];
-                if a < 0.0 {
-                    lo += a;
-                } else {
-                    hi += a;
-                }
-                size += a.abs();
-            }
-        }
-        let end = self.end(s);
-        let margin = HULL_MARGIN * size;
-        (lo.min(end) - margin, hi.max(end) + margin)
-    }
 }
-
-/// Relative widening of a step's [`Signal::hull`]: 1e-12 of the sum of
-/// its coefficients' magnitudes, ~100x any round-off of the evaluations
-/// it stands for (Horner's rule on a quartic, a Taylor shift to a
-/// sub-interval, the sum of two components: each within ~16 eps of it).
-const HULL_MARGIN: f64 = 1e-12;
 
 const X: Signal<'static> = Signal(&[idx::X_A, idx::X_B]);
 
@@ -256,17 +219,13 @@ struct Extreme<const N: usize> {
 }
 
 /// Smallest and largest value of a signal over the run, tracked step by
-/// step: step ends, a scan of the steps where it may turn and whose hull
-/// reaches beyond the extremes so far, and, at the end, golden-section
-/// refinement of the best interior sample.
+/// step: step ends, a scan of the steps where it may turn, and, at the end,
+/// golden-section refinement of the best interior sample.
 #[derive(Debug, Clone, Copy)]
 struct RangeTracker<const N: usize> {
     sig: Signal<'static>,
     lo: Extreme<N>,
     hi: Extreme<N>,
-    /// Whether the smallest value is wanted (a peak tracker leaves it at
-    /// +infinity).
-    lowest: bool,
 }
 
 impl<const N: usize> RangeTracker<N> {
@@ -281,37 +240,16 @@ impl<const N: usize> RangeTracker<N> {
                 value: f64::NEG_INFINITY,
                 interior: None,
             },
-            lowest: true,
         }
-    }
-
-    /// A tracker of the largest value only ([`RangeTracker::range`] gives
-    /// +infinity as the smallest).
-    fn peak(sig: Signal<'static>) -> Self {
-        RangeTracker {
-            lowest: false,
-            ..Self::new(sig)
-        }
-    }
-
-    /// Whether a value in `[lo, hi]` could be a new extreme.
-    #[inline]
-    fn may_extend(&self, (lo, hi): (f64, f64)) -> bool {
-        hi > self.hi.value || (self.lowest && lo < self.lo.value)
     }
 
     fn observe(&mut self, s: &DenseStep<N>) {
         let sig = self.sig;
-        // Inside the step only if its hull reaches beyond the extremes so
-        // far (its ends are inside the hull, so a step that ends on a new
-        // extreme is scanned when it may turn).
-        let scan = self.may_extend(sig.hull(s)) && sig.may_turn(s);
         // The new extremes of this step: value and interior sample time.
         let (mut lo, mut hi) = (None::<(f64, Option<f64>)>, None::<(f64, Option<f64>)>);
         let (mut lo_v, mut hi_v) = (self.lo.value, self.hi.value);
-        let lowest = self.lowest;
         let mut see = |v: f64, t: Option<f64>| {
-            if lowest && v < lo_v {
+            if v < lo_v {
                 lo_v = v;
                 lo = Some((v, t));
             }
@@ -322,7 +260,7 @@ impl<const N: usize> RangeTracker<N> {
         };
         see(sig.start(s), None);
         see(sig.end(s), None);
-        if scan {
+        if sig.may_turn(s) {
             for k in 1..SAMPLES_PER_STEP {
                 let t = sample_time(s, k);
                 see(sig.at(s, t), Some(t));
@@ -363,8 +301,7 @@ impl<const N: usize> RangeTracker<N> {
     }
 }
 
-/// Signals whose ranges the metrics need: x, x_a, x_b, then the pressures
-/// (whose peaks only are wanted: all but the first [`RANGES`]).
+/// Signals whose ranges the metrics need: x, x_a, x_b, then the pressures.
 const TRACKED: [Signal<'static>; 7] = [
     X,
     Signal(&[idx::X_A]),
@@ -374,9 +311,6 @@ const TRACKED: [Signal<'static>; 7] = [
     Signal(&[idx::P_B1]),
     Signal(&[idx::P_B2]),
 ];
-
-/// How many of the first [`TRACKED`] signals need their smallest value too.
-const RANGES: usize = 3;
 
 /// Most accepted steps whose positions a run keeps for the settling and
 /// rise times: 2^16, i.e. at most 7.5 MiB for the joint model's (x_a, x_b)
@@ -441,13 +375,7 @@ impl<const N: usize> MetricsTracker<N> {
     /// [`POSITION_CAP`]).
     pub fn with_position_cap(cap: usize) -> Self {
         MetricsTracker {
-            ranges: std::array::from_fn(|k| {
-                if k < RANGES {
-                    RangeTracker::new(TRACKED[k])
-                } else {
-                    RangeTracker::peak(TRACKED[k])
-                }
-            }),
+            ranges: TRACKED.map(RangeTracker::new),
             positions: Kept::new(cap),
             y_start: None,
             y_end: SVector::zeros(),
@@ -628,34 +556,6 @@ impl Replay {
         }
     }
 
-    /// Whether a step whose x values all lie in `hull` (see
-    /// [`Signal::hull`]) could change anything [`Replay::observe`] finds:
-    /// the first step, a new extreme of x, a band exit, a 10 % or 90 %
-    /// crossing not found yet. Every test is the one `observe` makes, at
-    /// the ends of the hull, and each is monotone in x, so a step for which
-    /// this is false would leave every result as it is.
-    fn may_change(&self, (lo, hi): (f64, f64)) -> bool {
-        if self.start.is_none() {
-            return true;
-        }
-        if let XRange::Tracking(r) = &self.x {
-            if r.may_extend((lo, hi)) {
-                return true;
-            }
-        }
-        let l = self.levels;
-        let outside = |x: f64| (x - l.centre).abs() - l.band > 0.0;
-        if outside(lo) || outside(hi) {
-            return true;
-        }
-        let Some((l10, l90, dir)) = l.rise else {
-            return false;
-        };
-        // The farthest the step goes in the direction of the rise.
-        let reaches = |level: f64| dir * ((if dir > 0.0 { hi } else { lo }) - level) >= 0.0;
-        (self.t10.is_none() && reaches(l10)) || (self.t90.is_none() && reaches(l90))
-    }
-
     /// Every metric of the run.
     pub fn finish(self) -> Metrics {
         let times = Times {
@@ -786,10 +686,11 @@ impl<const M: usize> AxisTracker<M> {
     pub fn with_position_cap(cap: usize) -> Self {
         AxisTracker {
             ranges: [
-                RangeTracker::new(Signal(&[axis_idx::X])),
-                RangeTracker::peak(Signal(&[axis_idx::P1])),
-                RangeTracker::peak(Signal(&[axis_idx::P2])),
-            ],
+                Signal(&[axis_idx::X]),
+                Signal(&[axis_idx::P1]),
+                Signal(&[axis_idx::P2]),
+            ]
+            .map(RangeTracker::new),
             positions: Kept::new(cap),
             x0: None,
             y_end: SVector::zeros(),
@@ -855,15 +756,8 @@ pub fn metrics_of_axes(a: &AxisRecord, b: &AxisRecord, spec: &MetricSpec) -> Fin
     let (Some(pa), Some(pb)) = (&a.positions, &b.positions) else {
         return Finished::Replay(Box::new(replay));
     };
-    // Only the common intervals that may change a result are merged (a
-    // re-expansion of both polynomials) and looked at: in the long settled
-    // tail of a run, none is.
-    let x_c = Signal(&[0]);
     for_each_common_interval(pa, pb, |s0, s1, sa, sb| {
-        let ((lo_a, hi_a), (lo_b, hi_b)) = (x_c.hull(sa), x_c.hull(sb));
-        if replay.may_change((lo_a + lo_b, hi_a + hi_b)) {
-            replay.observe(&merged_step(s0, s1, sa, sb));
-        }
+        replay.observe(&merged_step(s0, s1, sa, sb));
     });
     Finished::Metrics(replay.finish())
 }
