@@ -80,12 +80,13 @@ pub struct FrictionLaw {
 /// 1 - e cancels); s only multiplies forces of ~1e2 N, so that is ~1e-14 N,
 /// below the round-off of the pressure forces themselves, and no reading
 /// depends on the relative accuracy of s at tiny |z|. 1 - s^2 = 4 e / (1 + e)^2
-/// avoids the cancellation of 1 - s^2 as |z| grows. Beyond |z| = 20,
-/// e < 5e-18 rounds away against 1: s is +-1 and 1 - s^2 is 0, as
-/// `f64::tanh` gives, without `exp` going through its underflow path.
+/// avoids the cancellation of 1 - s^2 as |z| grows. Beyond |z| = 350,
+/// e < 1e-304 is about to leave the normal range: s is +-1 and the slope
+/// 0 (a slope below 1e-303 changes no sum it enters), without `exp`
+/// going through its underflow path.
 #[inline(always)]
 fn tanh_and_slope(z: f64) -> (f64, f64) {
-    if z.abs() > 20.0 {
+    if z.abs() > 350.0 {
         return (1.0f64.copysign(z), 0.0);
     }
     let e = (-2.0 * z.abs()).exp();
