@@ -99,17 +99,31 @@ impl Signal<'_> {
     fn end<const N: usize>(self, s: &DenseStep<N>) -> f64 {
         self.0.iter().map(|&i| s.y1()[i]).sum()
     }
-    #[inline]
-    fn slope<const N: usize>(self, s: &DenseStep<N>, t: f64) -> f64 {
-        self.0.iter().map(|&i| s.derivative_component(i, t)).sum()
-    }
     /// Whether the signal may have an interior extremum in the step: its
     /// slope changes sign (or vanishes) between the ends. Only such steps,
     /// and steps whose ends straddle a level, are scanned inside, so most
     /// steps cost two slope evaluations instead of a full scan.
+    ///
+    /// The slopes at θ = 0 and θ = 1 are `DenseStep::derivative_component`'s
+    /// there, the same bits for finite coefficients, without its divisions
+    /// for θ:
+    /// a_1 / h and (((4 a_4 + 3 a_3) + 2 a_2) + a_1) / h (Horner's rule at
+    /// θ = 1; at θ = 0 it gives a_1 up to the sign of a zero, which the
+    /// product's test does not see).
     #[inline]
     fn may_turn<const N: usize>(self, s: &DenseStep<N>) -> bool {
-        self.slope(s, s.t0()) * self.slope(s, s.t1()) <= 0.0
+        let h = s.h();
+        if h == 0.0 {
+            return true; // both slopes are zero
+        }
+        let c = s.coefficients();
+        let start: f64 = self.0.iter().map(|&i| c[1][i] / h).sum();
+        let end: f64 = self
+            .0
+            .iter()
+            .map(|&i| (((4.0 * c[4][i] + 3.0 * c[3][i]) + 2.0 * c[2][i]) + c[1][i]) / h)
+            .sum();
+        start * end <= 0.0
     }
 }
 
@@ -814,6 +828,43 @@ mod tests {
             j[(idx::V_A, idx::X_A)] = -self.w * self.w;
             j
         }
+    }
+
+    /// `Signal::may_turn` decides as the product of the interpolant's
+    /// slopes at both ends from `derivative_component` would, on steps
+    /// of every size and shape (SplitMix64 coefficients, near-turning ones
+    /// included).
+    #[test]
+    fn may_turn_is_the_sign_test_of_the_end_slopes() {
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut uniform = || {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut turns = 0;
+        for k in 0..20_000 {
+            let t0 = 5.0 * uniform();
+            let h = 10f64.powf(-9.0 * uniform());
+            let mut a: [SVector<f64, 2>; 5] =
+                std::array::from_fn(|_| SVector::from_fn(|_, _| uniform() - 0.5));
+            if k % 3 == 0 {
+                // a_1 + 2 a_2 + 3 a_3 + 4 a_4 close to zero: a turn near the end.
+                a[1][0] = -(2.0 * a[2][0] + 3.0 * a[3][0] + 4.0 * a[4][0]) * (1.0 + 1e-15);
+            }
+            let y1 = a.iter().sum();
+            let s = DenseStep::new(t0, t0 + h, a, y1);
+            for sig in [X_KEPT, Signal(&[1])] {
+                let slope =
+                    |t: f64| -> f64 { sig.0.iter().map(|&i| s.derivative_component(i, t)).sum() };
+                let want = slope(s.t0()) * slope(s.t1()) <= 0.0;
+                assert_eq!(sig.may_turn(&s), want, "step {k}");
+                turns += usize::from(want);
+            }
+        }
+        assert!(turns > 1000, "the test steps turn too rarely: {turns}");
     }
 
     /// Bisection on the closed form for g(t) = 0 in [a, b].
