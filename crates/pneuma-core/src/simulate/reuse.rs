@@ -12,8 +12,16 @@
 
 use super::split::{AxisJob, AxisOutcome};
 use super::SimulationError;
+use std::cell::RefCell;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
+
+thread_local! {
+    /// Each worker's buffer for the key being looked up: serialised in
+    /// place, so a look-up allocates nothing once the buffer has grown to a
+    /// key's size; only a miss copies it into the map.
+    static KEY: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
+}
 
 /// Default byte budget of a sweep's [`AxisCache`]: 2 MiB, about 55 axis
 /// runs of 500 steps (72 bytes a step) or 550 of 50. On the 3^8 grid it
@@ -73,13 +81,20 @@ impl AxisCache {
         job: &AxisJob,
         run: impl FnOnce() -> Result<AxisOutcome, SimulationError>,
     ) -> Result<Arc<AxisOutcome>, SimulationError> {
-        let Ok(key) = bincode::serialize(job) else {
-            return run().map(Arc::new);
+        let found = KEY.with_borrow_mut(|key| {
+            key.clear();
+            bincode::serialize_into(&mut *key, job)
+                .ok()
+                .map(|()| self.lock().map.get(key.as_slice()).cloned())
+        });
+        let key = match found {
+            None => return run().map(Arc::new), // not serialisable: never cached
+            Some(Some(outcome)) => {
+                self.hits.fetch_add(1, Ordering::Relaxed);
+                return Ok(outcome);
+            }
+            Some(None) => KEY.with_borrow(|key| key.clone()),
         };
-        if let Some(found) = self.lock().map.get(key.as_slice()) {
-            self.hits.fetch_add(1, Ordering::Relaxed);
-            return Ok(Arc::clone(found));
-        }
         self.misses.fetch_add(1, Ordering::Relaxed);
         let outcome = Arc::new(run()?);
         let bytes = entry_bytes(&key, &outcome);
