@@ -104,8 +104,29 @@ fn slow_study(dir: &Path) -> std::path::PathBuf {
 
 #[test]
 fn killed_sweep_resumes_to_identical_files() {
+    // One run at a time (no lanes), so that a kill lands between any two runs.
     let dir = temp_dir("resume");
-    let study = slow_study(&dir);
+    kill_and_resume(&dir, &slow_study(&dir), &["--no-lanes"]);
+}
+
+/// The default path: runs go to the SIMD lanes in batches of 64, so the
+/// kill lands between batches; the 729-run grid has a dozen of them.
+#[test]
+fn killed_lanes_sweep_resumes_to_identical_files() {
+    let dir = temp_dir("resume-lanes");
+    let text = std::fs::read_to_string(root().join("studies/grid-729.toml"))
+        .unwrap()
+        .replace("rtol = 1e-6", "rtol = 1e-8");
+    let study = dir.join("slow-grid.toml");
+    std::fs::write(&study, text).unwrap();
+    kill_and_resume(&dir, &study, &[]);
+}
+
+/// Sweeps `study` in full, then kills a second sweep (with `flags`)
+/// part-way, tears its last line and resumes it on two threads: the files
+/// must equal the full sweep's; a changed study must then be refused.
+fn kill_and_resume(dir: &Path, study: &Path, flags: &[&str]) {
+    let study = study.to_path_buf();
     let full = dir.join("full");
     sweep(&study, &full, "1");
     let total_lines = String::from_utf8(read(&full.join("runs.csv")))
@@ -120,16 +141,10 @@ fn killed_sweep_resumes_to_identical_files() {
         let _ = std::fs::remove_dir_all(&out);
         let mut child = bin()
             // Without axis reuse, so that the sweep lasts long enough to be
-            // killed part-way, and without lanes, whose batches of 64 runs
-            // arrive at once (its files are the same bytes either way).
-            .args([
-                "sweep",
-                "-q",
-                "--no-plots",
-                "--no-reuse",
-                "--no-lanes",
-                "--out",
-            ])
+            // killed part-way (its files are the same bytes either way).
+            .args(["sweep", "-q", "--no-plots", "--no-reuse"])
+            .args(flags)
+            .arg("--out")
             .arg(&out)
             .arg(&study)
             .env("RAYON_NUM_THREADS", "1")
