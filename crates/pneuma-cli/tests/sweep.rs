@@ -109,8 +109,8 @@ fn killed_sweep_resumes_to_identical_files() {
     kill_and_resume(&dir, &slow_study(&dir), &["--no-lanes"]);
 }
 
-/// The default path: runs go to the SIMD lanes in batches of 64, so the
-/// kill lands between batches; the 729-run grid has a dozen of them.
+/// The default path: runs go to the SIMD lanes in batches of 16, so the
+/// kill lands between batches; the 729-run grid has 46 of them.
 #[test]
 fn killed_lanes_sweep_resumes_to_identical_files() {
     let dir = temp_dir("resume-lanes");

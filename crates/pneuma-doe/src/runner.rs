@@ -181,10 +181,13 @@ pub fn run_ordered_with<E>(
 /// 100 kB per thread for sweep records.
 pub const WAITING_PER_THREAD: usize = 128;
 
-/// Runs per batch handed to the SIMD lanes: enough to keep 8 lanes busy
-/// as the runs of a batch finish at different times, few enough that the
-/// batch's records stay small.
-pub const LANE_BATCH: usize = 64;
+/// Runs per batch handed to the SIMD lanes: 32 axes without reuse, enough
+/// to keep 4 or 8 lanes busy as they finish at different times. Every axis
+/// record of a batch is held until the batch ends (about 40 kB for a
+/// moving axis A), so larger batches cost memory and gained nothing: on
+/// the 6,561 grid with `--no-reuse`, 16 against 64 took the same wall time
+/// (farm-bench ratio 0.99) at 9.5 against 15.7 MB peak RSS.
+pub const LANE_BATCH: usize = 16;
 
 /// [`run_ordered_with`] with the simulations of each batch of
 /// [`LANE_BATCH`] consecutive runs integrated together on the SIMD lanes
