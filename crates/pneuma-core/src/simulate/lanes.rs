@@ -156,7 +156,7 @@ impl AxisTable {
             .map(|(r, job)| {
                 let r = r.expect("every job is in a group")?;
                 Ok(match cache {
-                    Some(c) => c.get_or_run(job, || Ok((*r).clone())).unwrap_or(r),
+                    Some(c) => c.get_or_share(job, || Ok(Arc::clone(&r))).unwrap_or(r),
                     None => r,
                 })
             })

@@ -81,6 +81,17 @@ impl AxisCache {
         job: &AxisJob,
         run: impl FnOnce() -> Result<AxisOutcome, SimulationError>,
     ) -> Result<Arc<AxisOutcome>, SimulationError> {
+        self.get_or_share(job, || run().map(Arc::new))
+    }
+
+    /// [`get_or_run`](Self::get_or_run) for an outcome already shared (the
+    /// lanes' batch holds it too): the cache keeps the same allocation
+    /// instead of a copy.
+    pub(super) fn get_or_share(
+        &self,
+        job: &AxisJob,
+        run: impl FnOnce() -> Result<Arc<AxisOutcome>, SimulationError>,
+    ) -> Result<Arc<AxisOutcome>, SimulationError> {
         let found = KEY.with_borrow_mut(|key| {
             key.clear();
             bincode::serialize_into(&mut *key, job)
@@ -88,7 +99,7 @@ impl AxisCache {
                 .map(|()| self.lock().map.get(key.as_slice()).cloned())
         });
         let key = match found {
-            None => return run().map(Arc::new), // not serialisable: never cached
+            None => return run(), // not serialisable: never cached
             Some(Some(outcome)) => {
                 self.hits.fetch_add(1, Ordering::Relaxed);
                 return Ok(outcome);
@@ -96,7 +107,7 @@ impl AxisCache {
             Some(None) => KEY.with_borrow(|key| key.clone()),
         };
         self.misses.fetch_add(1, Ordering::Relaxed);
-        let outcome = Arc::new(run()?);
+        let outcome = run()?;
         let bytes = entry_bytes(&key, &outcome);
         if bytes <= self.budget {
             let mut e = self.lock();
