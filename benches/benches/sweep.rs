@@ -5,7 +5,6 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use pneuma_core::ode::Isa;
 use pneuma_core::simulate::{simulate_many, AxisCache, DEFAULT_REUSE_BUDGET};
-use pneuma_core::Params;
 use pneuma_doe::analysis::SnType;
 use pneuma_doe::analyze;
 use pneuma_doe::design::orthogonal;
@@ -190,18 +189,7 @@ fn reuse(c: &mut Criterion) {
 /// thread: the scalar path against the lanes on each instruction set this
 /// CPU has. Time per iteration / designs = µs per design per core.
 fn lanes(c: &mut Criterion) {
-    let path = Path::new(STUDIES).join("grid-6561.toml");
-    let study = Study::from_file(&path).expect("grid-6561");
-    let designs: Vec<Params> = (1..=study.run_count())
-        .map(|r| study.params(&study.run_spec(r).unwrap(), 0).unwrap())
-        .collect();
-    let moving: Vec<Params> = simulate_many(&designs, None, Some(Isa::detect()))
-        .into_iter()
-        .zip(designs)
-        .filter(|(r, _)| r.as_ref().is_ok_and(|r| r.metrics.moved))
-        .map(|(_, p)| p)
-        .step_by(8)
-        .collect();
+    let moving = pneuma_bench::moving_grid_designs(8);
     eprintln!("lanes: {} moving designs (every 8th)", moving.len());
     let mut g = c.benchmark_group("lanes");
     g.sample_size(10);

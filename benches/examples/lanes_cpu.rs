@@ -7,9 +7,6 @@
 
 use pneuma_core::ode::Isa;
 use pneuma_core::simulate::simulate_many;
-use pneuma_core::Params;
-use pneuma_doe::study::Study;
-use std::path::Path;
 
 /// This thread's time on a CPU so far (ns).
 fn cpu_ns() -> u64 {
@@ -23,18 +20,7 @@ fn main() {
         .map(|a| a.parse::<usize>().expect("a count"));
     let step = args.next().unwrap_or(4);
     let reps = args.next().unwrap_or(3);
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../studies/grid-6561.toml");
-    let study = Study::from_file(&path).expect("grid-6561");
-    let designs: Vec<Params> = (1..=study.run_count())
-        .map(|r| study.params(&study.run_spec(r).unwrap(), 0).unwrap())
-        .collect();
-    let moving: Vec<Params> = simulate_many(&designs, None, Some(Isa::detect()))
-        .into_iter()
-        .zip(designs)
-        .filter(|(r, _)| r.as_ref().is_ok_and(|r| r.metrics.moved))
-        .map(|(_, p)| p)
-        .step_by(step)
-        .collect();
+    let moving = pneuma_bench::moving_grid_designs(step);
     let variants: Vec<Option<Isa>> = std::iter::once(None)
         .chain(Isa::ALL.into_iter().filter(|i| i.available()).map(Some))
         .collect();

@@ -40,3 +40,21 @@ pub fn mid_stroke_state() -> SVector<f64, N_STATIC> {
         0.03, 0.15, 4.1e5, 2.2e5, 1.0e-5, 2.0e-4, 1.6e5, 1.02e5, 1.5e-4, 2.0e-6,
     ])
 }
+
+/// Every `step`-th design of `studies/grid-6561.toml` whose pistons move
+/// (the lanes' throughput sample: a design at rest costs a few steps).
+pub fn moving_grid_designs(step: usize) -> Vec<Params> {
+    use pneuma_core::{ode::Isa, simulate::simulate_many};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../studies/grid-6561.toml");
+    let study = pneuma_doe::study::Study::from_file(&path).expect("grid-6561");
+    let designs: Vec<Params> = (1..=study.run_count())
+        .map(|r| study.params(&study.run_spec(r).unwrap(), 0).unwrap())
+        .collect();
+    simulate_many(&designs, None, Some(Isa::detect()))
+        .into_iter()
+        .zip(designs)
+        .filter(|(r, _)| r.as_ref().is_ok_and(|r| r.metrics.moved))
+        .map(|(_, p)| p)
+        .step_by(step)
+        .collect()
+}

@@ -3,34 +3,10 @@
 //! reuse on and off.
 
 use pneuma_doe::study::Study;
-use pneuma_doe::sweep::{sweep, SweepOptions};
 use std::path::Path;
 
-const STUDIES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../studies");
-
-fn runs_csv(study: &Study, threads: usize, reuse: bool, lanes: bool) -> Vec<u8> {
-    let dir = std::env::temp_dir().join(format!(
-        "pneuma-lanes-test-{}-{threads}-{reuse}-{lanes}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
-    let options = SweepOptions {
-        out_dir: dir.clone(),
-        resume: false,
-        check_full: false,
-        reuse,
-        lanes,
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
-    pool.install(|| sweep(study, &options, |_, _| {}))
-        .expect("sweep");
-    let bytes = std::fs::read(dir.join("runs.csv")).expect("runs.csv");
-    let _ = std::fs::remove_dir_all(&dir);
-    bytes
-}
+mod common;
+use common::{runs_csv, STUDIES};
 
 #[test]
 fn runs_csv_is_the_same_with_lanes_on_and_off_at_1_and_2_threads() {

@@ -7,48 +7,27 @@ use pneuma_core::simulate::{AxisCache, AxisJob};
 use pneuma_core::{model::uncoupled_axes, Params};
 use pneuma_doe::runner::{run_ordered_with, RunRecord};
 use pneuma_doe::study::Study;
-use pneuma_doe::sweep::{sweep, SweepOptions};
 use std::path::Path;
 
-const STUDIES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../studies");
-
-fn runs_csv(study: &Study, threads: usize, reuse: bool) -> Vec<u8> {
-    let dir = std::env::temp_dir().join(format!(
-        "pneuma-reuse-test-{}-{threads}-{reuse}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
-    let options = SweepOptions {
-        out_dir: dir.clone(),
-        resume: false,
-        check_full: false,
-        reuse,
-        lanes: false,
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
-    pool.install(|| sweep(study, &options, |_, _| {}))
-        .expect("sweep");
-    let bytes = std::fs::read(dir.join("runs.csv")).expect("runs.csv");
-    let _ = std::fs::remove_dir_all(&dir);
-    bytes
-}
+mod common;
+use common::{runs_csv, STUDIES};
 
 #[test]
 fn runs_csv_is_the_same_with_reuse_on_and_off_at_1_and_2_threads() {
     let path = Path::new(STUDIES).join("grid-729.toml");
     let study = Study::from_file(&path).expect("grid-729");
-    let full = runs_csv(&study, 1, false);
+    let full = runs_csv(&study, 1, false, false);
     assert_eq!(full.iter().filter(|&&b| b == b'\n').count(), 730);
     for threads in [1, 2] {
         assert!(
-            runs_csv(&study, threads, true) == full,
+            runs_csv(&study, threads, true, false) == full,
             "reuse, {threads} threads"
         );
     }
-    assert!(runs_csv(&study, 2, false) == full, "no reuse, 2 threads");
+    assert!(
+        runs_csv(&study, 2, false, false) == full,
+        "no reuse, 2 threads"
+    );
 }
 
 /// Every record of the study, through a cache of `budget` bytes (None: no
