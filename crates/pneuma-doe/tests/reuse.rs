@@ -3,9 +3,10 @@
 //! that depends on a parameter (as the model says, not its name) is not
 //! shared across different values of it.
 
+use pneuma_core::ode::Isa;
 use pneuma_core::simulate::{AxisCache, AxisJob};
 use pneuma_core::{model::uncoupled_axes, Params};
-use pneuma_doe::runner::{run_ordered_with, RunRecord};
+use pneuma_doe::runner::{run_ordered_lanes, run_ordered_with, RunRecord};
 use pneuma_doe::study::Study;
 use std::path::Path;
 
@@ -33,23 +34,37 @@ fn runs_csv_is_the_same_with_reuse_on_and_off_at_1_and_2_threads() {
 /// Every record of the study, through a cache of `budget` bytes (None: no
 /// cache), and the cache's (hits, misses).
 fn records(study: &Study, budget: Option<u64>, threads: usize) -> (Vec<RunRecord>, (u64, u64)) {
+    records_on(study, budget, threads, None)
+}
+
+/// [`records`] with the runs batched on the SIMD lanes of `lanes`.
+fn records_on(
+    study: &Study,
+    budget: Option<u64>,
+    threads: usize,
+    lanes: Option<Isa>,
+) -> (Vec<RunRecord>, (u64, u64)) {
     let cache = budget.map(AxisCache::new);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
     let mut out = Vec::new();
-    pool.install(|| {
-        run_ordered_with(
+    let runs = 1..study.run_count() + 1;
+    let sink = |rec| {
+        out.push(rec);
+        Ok::<(), ()>(())
+    };
+    pool.install(|| match lanes {
+        None => run_ordered_with(study, runs, |r| study.run_spec(r), cache.as_ref(), sink),
+        Some(isa) => run_ordered_lanes(
             study,
-            1..study.run_count() + 1,
+            runs,
             |r| study.run_spec(r),
             cache.as_ref(),
-            |rec| {
-                out.push(rec);
-                Ok::<(), ()>(())
-            },
-        )
+            isa,
+            sink,
+        ),
     })
     .unwrap();
     (out, cache.map_or((0, 0), |c| c.counts()))
@@ -72,6 +87,12 @@ fn a_small_cache_evicts_and_still_gives_the_same_records() {
     assert!(all == full);
     assert!((54..=108).contains(&misses), "{misses} misses");
     assert_eq!(hits + misses, 2 * 729);
+    // On the lanes too, a batch looks every axis up once and stores each
+    // new one once.
+    let (lanes, (hits, misses)) = records_on(&study, Some(64 << 20), 1, Some(Isa::preferred()));
+    assert!(lanes == full);
+    assert_eq!(misses, 54, "{misses} misses on the lanes");
+    assert!(hits <= 2 * 729 - 54, "{hits} hits on the lanes");
     // 100 kB holds a few axis runs: many are integrated again.
     let (small, (_, misses)) = records(&study, Some(100_000), 2);
     assert!(small == full);

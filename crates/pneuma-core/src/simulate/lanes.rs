@@ -8,6 +8,7 @@
 //! [`AxisCache`], axes integrated before are taken from it and each
 //! distinct new axis is integrated once.
 
+use super::reuse::Lookup;
 use super::split::{run_of_axes, AxisJob, AxisName, AxisOutcome, Clock};
 use super::{run_times, AxisCache, How, Run, SimulationError};
 use crate::metrics::{AxisTracker, POSITION_CAP};
@@ -104,28 +105,32 @@ type AxisResult = Result<Arc<AxisOutcome>, AxisFailure>;
 #[derive(Default)]
 struct AxisTable {
     jobs: Vec<AxisJob>,
-    keys: HashMap<Vec<u8>, usize>,
+    /// Each job's cache key (None: no cache, or a job without a key).
+    keys: Vec<Option<Vec<u8>>>,
+    /// The job of each key, so that a batch integrates it once.
+    index: HashMap<Vec<u8>, usize>,
 }
 
 impl AxisTable {
     fn slot(&mut self, job: AxisJob, cache: Option<&AxisCache>) -> Slot {
-        let Some(cache) = cache else {
-            self.jobs.push(job);
-            return Slot::Fresh(self.jobs.len() - 1);
+        let key = match cache.map(|c| c.find(&job)) {
+            Some(Lookup::Found(outcome)) => return Slot::Cached(outcome),
+            Some(Lookup::Missing(key)) => key,
+            None | Some(Lookup::Unkeyed) => return self.push(job, None),
         };
-        if let Some(found) = cache.get(&job) {
-            return Slot::Cached(found);
+        match self.index.get(&key) {
+            Some(&i) => Slot::Fresh(i),
+            None => {
+                self.index.insert(key.clone(), self.jobs.len());
+                self.push(job, Some(key))
+            }
         }
-        let Ok(key) = bincode::serialize(&job) else {
-            self.jobs.push(job);
-            return Slot::Fresh(self.jobs.len() - 1);
-        };
-        let next = self.jobs.len();
-        let i = *self.keys.entry(key).or_insert(next);
-        if i == next {
-            self.jobs.push(job);
-        }
-        Slot::Fresh(i)
+    }
+
+    fn push(&mut self, job: AxisJob, key: Option<Vec<u8>>) -> Slot {
+        self.jobs.push(job);
+        self.keys.push(key);
+        Slot::Fresh(self.jobs.len() - 1)
     }
 
     /// Every job's outcome, in job order, on the lanes (grouped by state
@@ -152,13 +157,13 @@ impl AxisTable {
             }
         }
         out.into_iter()
-            .zip(&self.jobs)
-            .map(|(r, job)| {
+            .zip(&self.keys)
+            .map(|(r, key)| {
                 let r = r.expect("every job is in a group")?;
-                Ok(match cache {
-                    Some(c) => c.get_or_share(job, || Ok(Arc::clone(&r))).unwrap_or(r),
-                    None => r,
-                })
+                if let (Some(c), Some(key)) = (cache, key) {
+                    c.store(key.clone(), &r);
+                }
+                Ok(r)
             })
             .collect()
     }

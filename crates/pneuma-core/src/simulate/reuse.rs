@@ -59,6 +59,16 @@ pub struct AxisCache {
     misses: AtomicU64,
 }
 
+/// What [`AxisCache::find`] found for a job.
+pub(super) enum Lookup {
+    /// The stored outcome (a hit).
+    Found(Arc<AxisOutcome>),
+    /// Not stored: the job's key, to [`AxisCache::store`] its outcome under.
+    Missing(Vec<u8>),
+    /// The job could not be serialised: it is never cached.
+    Unkeyed,
+}
+
 impl AxisCache {
     /// An empty cache of at most `budget` bytes (about).
     pub fn new(budget: u64) -> AxisCache {
@@ -81,56 +91,55 @@ impl AxisCache {
         job: &AxisJob,
         run: impl FnOnce() -> Result<AxisOutcome, SimulationError>,
     ) -> Result<Arc<AxisOutcome>, SimulationError> {
-        self.get_or_share(job, || run().map(Arc::new))
-    }
-
-    /// [`get_or_run`](Self::get_or_run) for an outcome already shared (the
-    /// lanes' batch holds it too): the cache keeps the same allocation
-    /// instead of a copy.
-    pub(super) fn get_or_share(
-        &self,
-        job: &AxisJob,
-        run: impl FnOnce() -> Result<Arc<AxisOutcome>, SimulationError>,
-    ) -> Result<Arc<AxisOutcome>, SimulationError> {
-        let found = KEY.with_borrow_mut(|key| {
-            key.clear();
-            bincode::serialize_into(&mut *key, job)
-                .ok()
-                .map(|()| self.lock().map.get(key.as_slice()).cloned())
-        });
-        let key = match found {
-            None => return run(), // not serialisable: never cached
-            Some(Some(outcome)) => {
-                self.hits.fetch_add(1, Ordering::Relaxed);
-                return Ok(outcome);
+        match self.find(job) {
+            Lookup::Found(outcome) => Ok(outcome),
+            Lookup::Missing(key) => {
+                let outcome = Arc::new(run()?);
+                self.store(key, &outcome);
+                Ok(outcome)
             }
-            Some(None) => KEY.with_borrow(|key| key.clone()),
-        };
-        self.misses.fetch_add(1, Ordering::Relaxed);
-        let outcome = run()?;
-        let bytes = entry_bytes(&key, &outcome);
-        if bytes <= self.budget {
-            let mut e = self.lock();
-            if let Some((k, old)) = e.map.push(key, Arc::clone(&outcome)) {
-                e.bytes -= entry_bytes(&k, &old);
-            }
-            e.bytes += bytes;
-            while e.bytes > self.budget {
-                let Some((k, old)) = e.map.pop_lru() else {
-                    break;
-                };
-                e.bytes -= entry_bytes(&k, &old);
-            }
+            Lookup::Unkeyed => run().map(Arc::new),
         }
-        Ok(outcome)
     }
 
-    /// The stored outcome of `job`, if any (counted as a hit).
-    pub(super) fn get(&self, job: &AxisJob) -> Option<Arc<AxisOutcome>> {
-        let key = bincode::serialize(job).ok()?;
-        let found = Arc::clone(self.lock().map.get(key.as_slice())?);
-        self.hits.fetch_add(1, Ordering::Relaxed);
-        Some(found)
+    /// Looks `job` up, its key serialised into the worker's buffer (a hit
+    /// allocates nothing); a hit is counted here, a miss by
+    /// [`store`](Self::store).
+    pub(super) fn find(&self, job: &AxisJob) -> Lookup {
+        KEY.with_borrow_mut(|key| {
+            key.clear();
+            if bincode::serialize_into(&mut *key, job).is_err() {
+                return Lookup::Unkeyed;
+            }
+            match self.lock().map.get(key.as_slice()) {
+                Some(found) => {
+                    self.hits.fetch_add(1, Ordering::Relaxed);
+                    Lookup::Found(Arc::clone(found))
+                }
+                None => Lookup::Missing(key.clone()),
+            }
+        })
+    }
+
+    /// Keeps `outcome`, integrated after [`find`](Self::find) missed `key`,
+    /// evicting the least recently used entries beyond the budget.
+    pub(super) fn store(&self, key: Vec<u8>, outcome: &Arc<AxisOutcome>) {
+        self.misses.fetch_add(1, Ordering::Relaxed);
+        let bytes = entry_bytes(&key, outcome);
+        if bytes > self.budget {
+            return;
+        }
+        let mut e = self.lock();
+        if let Some((k, old)) = e.map.push(key, Arc::clone(outcome)) {
+            e.bytes -= entry_bytes(&k, &old);
+        }
+        e.bytes += bytes;
+        while e.bytes > self.budget {
+            let Some((k, old)) = e.map.pop_lru() else {
+                break;
+            };
+            e.bytes -= entry_bytes(&k, &old);
+        }
     }
 
     /// The entries; a worker that panicked while holding the lock left
