@@ -101,19 +101,9 @@ def simulate(
 def sweep(
     study: Study, threads: Optional[int] = None, check_full: bool = False, reuse: bool = True
 ) -> SweepResult: ...
-def run_chunk(
-    study: Study, runs: Sequence[int], threads: Optional[int] = None, reuse: bool = True
-) -> List[List[str]]: ...
 def run_chunk_packed(
     study: Study, runs: Sequence[int], threads: Optional[int] = None, reuse: bool = True
 ) -> bytes: ...
-def finish_rows(
-    study: Study,
-    rows: Sequence[Sequence[str]],
-    threads: Optional[int] = None,
-    check_full: bool = False,
-    reuse: bool = True,
-) -> SweepResult: ...
 def finish_packed(
     study: Study,
     chunks: Sequence[bytes],

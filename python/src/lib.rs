@@ -21,7 +21,7 @@ use analysis::{analyze, designs, orthogonal_array};
 use errors::{ConfigError, SolverError};
 use simulation::{simulate, Simulation};
 use studies::Study;
-use sweeps::{finish_packed, finish_rows, run_chunk, run_chunk_packed, sweep, PySweepResult};
+use sweeps::{finish_packed, run_chunk_packed, sweep, PySweepResult};
 
 #[pymodule]
 fn _pneuma(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -34,8 +34,6 @@ fn _pneuma(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySweepResult>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
-    m.add_function(wrap_pyfunction!(run_chunk, m)?)?;
-    m.add_function(wrap_pyfunction!(finish_rows, m)?)?;
     m.add_function(wrap_pyfunction!(run_chunk_packed, m)?)?;
     m.add_function(wrap_pyfunction!(finish_packed, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;

@@ -9,7 +9,7 @@ use pneuma_core::simulate::{AxisCache, DEFAULT_REUSE_BUDGET};
 use pneuma_doe::chunks::{self, Gather};
 use pneuma_doe::columns::{Column, Columns};
 use pneuma_doe::runner::run_ordered_with;
-use pneuma_doe::store::{self, Cell};
+use pneuma_doe::store::Cell;
 use pneuma_doe::study::Study as CoreStudy;
 use pneuma_doe::sweep::{finish, SweepResult};
 use pyo3::prelude::*;
@@ -244,26 +244,6 @@ pub(crate) fn sweep(
 }
 
 /// Runs the given 1-based runs of a study (one chunk of a distributed
-/// sweep) and returns their runs.csv rows (text, bit-exact numbers).
-#[pyfunction]
-#[pyo3(signature = (study, runs, threads=None, reuse=true))]
-pub(crate) fn run_chunk(
-    py: Python<'_>,
-    study: &Study,
-    runs: Vec<usize>,
-    threads: Option<usize>,
-    reuse: bool,
-) -> PyResult<Vec<Vec<String>>> {
-    let s = study.inner.clone();
-    let rows = in_pool(py, threads, || {
-        let mut rows = Vec::with_capacity(runs.len());
-        chunks::for_each_in_subset(&s, &runs, reuse, |r| rows.extend(store::rows(&s, &r)))?;
-        Ok(rows)
-    })?;
-    Ok(rows)
-}
-
-/// Runs the given 1-based runs of a study (one chunk of a distributed
 /// sweep) and returns their records packed into bytes (every number as
 /// its bits; `finish_packed` reads them).
 #[pyfunction]
@@ -299,31 +279,6 @@ pub(crate) fn finish_packed(
         let mut gathered = Gather::new(&s);
         for chunk in &chunks {
             gathered.unpack(chunk)?;
-        }
-        finish_gathered(&s, gathered, full, reuse)
-    })?;
-    sweep_output(py, table, &result)
-}
-
-/// The analysis of a sweep whose runs were computed elsewhere: `rows` are
-/// runs.csv rows (as `run_chunk` returns them) covering every run once.
-#[pyfunction]
-#[pyo3(signature = (study, rows, threads=None, check_full=false, reuse=true))]
-pub(crate) fn finish_rows(
-    py: Python<'_>,
-    study: &Study,
-    rows: Vec<Vec<String>>,
-    threads: Option<usize>,
-    check_full: bool,
-    reuse: bool,
-) -> PyResult<PySweepResult> {
-    let s = study.inner.clone();
-    let full = check_full || s.file.study.check_full;
-    let (table, result) = in_pool(py, threads, || {
-        let records = chunks::records_from_rows(&s, &rows)?;
-        let mut gathered = Gather::new(&s);
-        for rec in chunks::complete_in_order(&s, records)? {
-            gathered.push(&rec)?;
         }
         finish_gathered(&s, gathered, full, reuse)
     })?;

@@ -83,8 +83,3 @@ def test_packed_chunks_must_cover_every_run_in_order(root):
         pneuma._pneuma.finish_packed(study, [b"\x07\x01"])
 
 
-def test_finish_rows_rejects_missing_runs(root):
-    study = pneuma.Study.from_toml(root / "studies" / "l9.toml")
-    rows = pneuma._pneuma.run_chunk(study, [1, 2])
-    with pytest.raises(pneuma.ConfigError, match="missing"):
-        pneuma._pneuma.finish_rows(study, rows)

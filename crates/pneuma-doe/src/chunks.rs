@@ -3,13 +3,11 @@
 //! pack their records into bytes for the trip back ([`run_packed`]) and
 //! gather packed chunks into the outcomes and runs.csv columns of a whole
 //! sweep ([`Gather`]), without text and without holding every record; then
-//! [`crate::sweep::finish`]. Rows of text ([`records_from_rows`]) are read
-//! too.
+//! [`crate::sweep::finish`].
 
 use crate::columns::Columns;
 use crate::outcome::Outcomes;
 use crate::runner::{run_indexed, run_one_with, RunRecord, SimRecord};
-use crate::store;
 use crate::study::Study;
 use pneuma_core::simulate::{AxisCache, DEFAULT_REUSE_BUDGET};
 use pneuma_core::{FailureKind, Status};
@@ -27,14 +25,6 @@ pub enum ChunkError {
         run: usize,
         /// The study's number of runs.
         runs: usize,
-    },
-    #[error("row {row}: {reason}")]
-    /// A row cannot be read back.
-    BadRow {
-        /// The row (1-based).
-        row: usize,
-        /// Why.
-        reason: String,
     },
     #[error("run {run} comes after run {after}: chunks must come in run order, each run once")]
     /// A packed record that is not the next run.
@@ -267,63 +257,6 @@ impl<'s> Gather<'s> {
     }
 }
 
-/// Reads rows in the layout of [`crate::store::rows`] (no header) back into
-/// records, one per run in the order the runs first appear. Numbers must be
-/// written as `store::rows` writes them, so they read back bit for bit.
-pub fn records_from_rows<S: AsRef<str>>(
-    study: &Study,
-    rows: &[Vec<S>],
-) -> Result<Vec<RunRecord>, ChunkError> {
-    let conditions = study.noise_conditions.len();
-    let mut records: Vec<RunRecord> = Vec::new();
-    for (i, row) in rows.iter().enumerate() {
-        let bad = |reason: &str| ChunkError::BadRow {
-            row: i + 1,
-            reason: reason.into(),
-        };
-        let (run, sim) = store::parse_row(study, row).map_err(|r| bad(&r))?;
-        match records.last_mut() {
-            Some(last) if last.run == run => last.sims.push(sim),
-            _ => {
-                if records.iter().any(|r| r.run == run) {
-                    return Err(bad("rows of a run are not contiguous"));
-                }
-                records.push(RunRecord {
-                    run,
-                    sims: vec![sim],
-                });
-            }
-        }
-    }
-    if let Some(r) = records.iter().find(|r| r.sims.len() != conditions) {
-        return Err(ChunkError::BadRow {
-            row: 0,
-            reason: format!(
-                "run {} has {} noise conditions, the study has {conditions}",
-                r.run,
-                r.sims.len()
-            ),
-        });
-    }
-    Ok(records)
-}
-
-/// Sorts records into run order and checks that every run of the study is
-/// there exactly once (what [`crate::sweep::finish`] expects).
-pub fn complete_in_order(
-    study: &Study,
-    mut records: Vec<RunRecord>,
-) -> Result<Vec<RunRecord>, ChunkError> {
-    records.sort_by_key(|r| r.run);
-    records.dedup_by_key(|r| r.run);
-    for run in 1..=study.run_count() {
-        if records.get(run - 1).map(|r| r.run) != Some(run) {
-            return Err(ChunkError::MissingRun { run });
-        }
-    }
-    Ok(records)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -345,21 +278,15 @@ levels = [0.1, 0.2]
 "#;
 
     #[test]
-    fn rows_round_trip_and_subsets_match() {
+    fn subsets_match_the_whole_sweep() {
         let study = Study::from_toml(STUDY, std::path::Path::new(".")).unwrap();
         let all = run_all(&study, true);
         assert_eq!(all.len(), 4);
         assert_eq!(run_all(&study, false), all);
-        let text: Vec<Vec<String>> = all.iter().flat_map(|r| rows(&study, r)).collect();
-        let back = records_from_rows(&study, &text).unwrap();
-        assert_eq!(back, all);
         let part = run_subset(&study, &[3, 1], true).unwrap();
         assert_eq!(part[0], all[2]);
         assert_eq!(part[1], all[0]);
         assert!(run_subset(&study, &[5], true).is_err());
-        let merged = complete_in_order(&study, vec![all[3].clone(), all[0].clone()]);
-        assert_eq!(merged, Err(ChunkError::MissingRun { run: 2 }));
-        assert_eq!(complete_in_order(&study, back).unwrap(), all);
     }
 
     #[test]
@@ -438,7 +365,7 @@ levels = [0.1, 0.2]
             sims: vec![SimRecord::failed(1, "no such run".into())],
         };
         let row = &rows(&study, &rec)[0];
-        assert_eq!(row.len(), store::header(&study).len());
+        assert_eq!(row.len(), crate::store::header(&study).len());
         assert_eq!(row.last().map(String::as_str), Some("no such run"));
     }
 }
