@@ -62,9 +62,15 @@ impl<const N: usize> DenseStep<N> {
     /// The same step with its end time replaced by `t1` (used to make the
     /// last step end exactly at t_end despite rounding in t0 + h).
     pub fn with_end_time(mut self, t1: f64) -> Self {
+        self.set_end_time(t1);
+        self
+    }
+
+    /// [`DenseStep::with_end_time`] in place.
+    #[inline]
+    pub fn set_end_time(&mut self, t1: f64) {
         self.t1 = t1;
         self.h = t1 - self.t0;
-        self
     }
 
     /// Start of the step.

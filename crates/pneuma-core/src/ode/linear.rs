@@ -214,7 +214,10 @@ pub struct StructuredLu<const N: usize> {
     /// W⁻¹ itself, when the structure is one small leading block and one
     /// quadrature last (an axis of the model: 4 or 5 states and its air
     /// mass): a solve is then a product with no chain of substitutions.
-    direct: Option<[[f64; N]; N]>,
+    /// Valid when `direct`.
+    inv: [[f64; N]; N],
+    /// `inv` holds W⁻¹ (the other factors and `structure` are then unused).
+    direct: bool,
 }
 
 /// Largest leading block inverted outright (see [`StructuredLu::direct`]):
@@ -241,7 +244,8 @@ impl<const N: usize> StructuredLu<N> {
             perm: std::array::from_fn(|i| i),
             inv_diag: [0.0; N],
             quad_rows: [[0.0; N]; N],
-            direct: None,
+            inv: [[0.0; N]; N],
+            direct: false,
         }
     }
 
@@ -252,10 +256,10 @@ impl<const N: usize> StructuredLu<N> {
     pub fn refactor(&mut self, jac: &SMatrix<f64, N, N>, d: f64, structure: &Structure<N>) -> bool {
         let s = structure;
         if s.is_direct() {
-            self.structure = *s;
+            // `structure` is not read by the direct solve: not copied.
             return self.invert_leading(jac, d);
         }
-        self.direct = None;
+        self.direct = false;
         if s.leading {
             // The same elimination with the bounds known at compile time
             // for the common sizes (N, N − 1, N − 2 leading components).
@@ -298,12 +302,14 @@ impl<const N: usize> StructuredLu<N> {
     /// the block (false on an exact zero pivot: W singular, as the LU
     /// reports it), then the quadrature's row by substitution,
     /// u_q = (r_q + Σ_k J_qk u_k) / d with u = W⁻¹ r folded into the row.
+    /// Built in place in `self.inv` (no copy of it per step).
     // Index loops: the textbook form of the elimination.
     #[allow(clippy::needless_range_loop)]
     fn invert_leading(&mut self, jac: &SMatrix<f64, N, N>, d: f64) -> bool {
         let c = N - 1;
         let mut a = [[0.0; N]; N];
-        let mut inv = [[0.0; N]; N];
+        let inv = &mut self.inv;
+        *inv = [[0.0; N]; N];
         for r in 0..c {
             for k in 0..c {
                 let w = -jac[(r, k)];
@@ -324,7 +330,7 @@ impl<const N: usize> StructuredLu<N> {
             // Exact zero only: a NaN pivot goes on, and the non-finite
             // step is reported as such by the driver.
             if best == 0.0 {
-                self.direct = None;
+                self.direct = false;
                 return false;
             }
             a.swap(p, k);
@@ -356,7 +362,7 @@ impl<const N: usize> StructuredLu<N> {
         }
         inv[c][c] = inv_d;
         self.inv_d = inv_d;
-        self.direct = Some(inv);
+        self.direct = true;
         true
     }
 
@@ -421,8 +427,8 @@ impl<const N: usize> StructuredLu<N> {
     /// Solves W u = r in place.
     #[inline]
     pub fn solve_mut(&self, r: &mut SVector<f64, N>) {
-        if let Some(inv) = &self.direct {
-            *r = apply_inverse(inv, r);
+        if self.direct {
+            *r = apply_inverse(&self.inv, r);
             return;
         }
         let s = &self.structure;
@@ -637,7 +643,7 @@ mod tests {
                 w[(i, i)] += d;
             }
             let lu = StructuredLu::factor(&j, d, &s).unwrap();
-            assert!(lu.direct.is_some());
+            assert!(lu.direct);
             let r = SVector::<f64, 5>::new(1e-3, 0.2, 3e5, -2e5, 1e-6);
             let mut u = r;
             lu.solve_mut(&mut u);

@@ -285,8 +285,12 @@ impl<'a, const N: usize, S: OdeSystem<N>, M: StepMethod<N>> Solver<'a, N, S, M> 
             y: &self.y,
             f: &self.f,
         };
-        let dense = self.method.accept(at, h, &trial.y1);
-        self.last = if last { dense.with_end_time(t1) } else { dense };
+        // Built in place: the interpolant is a few hundred bytes, and a
+        // conditional between two of them is a copy per step.
+        self.last = self.method.accept(at, h, &trial.y1);
+        if last {
+            self.last.set_end_time(t1);
+        }
         self.t = t1;
         self.y = trial.y1;
         match trial.f1 {
