@@ -224,12 +224,36 @@ fn last_band_exit(steps: &[PositionStep], centre: f64, band: f64) -> f64 {
         .unwrap_or_else(|| steps.first().map_or(0.0, |s| s.t0()))
 }
 
-/// An extreme of a signal found so far: its value, and the step and time
-/// of an interior sample (to be refined at the end), if it is one.
+/// The components of a step that a signal reads (at most two), as an
+/// interior extreme keeps them: a copy of a fifth of a whole axis step.
+type SignalStep = DenseStep<2>;
+
+impl Signal<'_> {
+    /// The signal's components of `s`, which [`Signal::kept`] evaluates
+    /// bit for bit as `self` evaluates `s` (the same coefficients, the same
+    /// order of the sum).
+    #[inline]
+    fn project<const N: usize>(self, s: &DenseStep<N>) -> SignalStep {
+        let c = self.0;
+        s.project([c[0], c[c.len() - 1]])
+    }
+
+    /// The signal on its [`Signal::project`]ion.
+    fn kept(self) -> Signal<'static> {
+        if self.0.len() == 1 {
+            Signal(&[0])
+        } else {
+            Signal(&[0, 1])
+        }
+    }
+}
+
+/// An extreme of a signal found so far: its value, and the signal's step
+/// and time of an interior sample (to be refined at the end), if it is one.
 #[derive(Debug, Clone, Copy)]
-struct Extreme<const N: usize> {
+struct Extreme {
     value: f64,
-    interior: Option<(DenseStep<N>, f64)>,
+    interior: Option<(SignalStep, f64)>,
 }
 
 /// Smallest and largest value of a signal over the run, tracked step by
@@ -238,12 +262,17 @@ struct Extreme<const N: usize> {
 #[derive(Debug, Clone, Copy)]
 struct RangeTracker<const N: usize> {
     sig: Signal<'static>,
-    lo: Extreme<N>,
-    hi: Extreme<N>,
+    lo: Extreme,
+    hi: Extreme,
 }
 
 impl<const N: usize> RangeTracker<N> {
+    /// The range of `sig`, a signal of one or two components.
     fn new(sig: Signal<'static>) -> Self {
+        assert!(
+            (1..=2).contains(&sig.0.len()),
+            "a tracked signal has one or two components"
+        );
         RangeTracker {
             sig,
             lo: Extreme {
@@ -284,7 +313,7 @@ impl<const N: usize> RangeTracker<N> {
             if let Some((value, t)) = found {
                 *best = Extreme {
                     value,
-                    interior: t.map(|t| (*s, t)),
+                    interior: t.map(|t| (sig.project(s), t)),
                 };
             }
         }
@@ -292,8 +321,8 @@ impl<const N: usize> RangeTracker<N> {
 
     /// (smallest, largest) over every step seen.
     fn range(&self) -> (f64, f64) {
-        let sig = self.sig;
-        let refine = |e: &Extreme<N>, sign: f64| -> f64 {
+        let sig = self.sig.kept();
+        let refine = |e: &Extreme, sign: f64| -> f64 {
             let Some((s, t)) = &e.interior else {
                 return e.value;
             };

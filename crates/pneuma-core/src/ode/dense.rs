@@ -46,6 +46,22 @@ impl<const N: usize> DenseStep<N> {
         }
     }
 
+    /// Makes `self` the step from `t0` to `t1` ending at `y1` and returns
+    /// its coefficients to be filled in: [`DenseStep::new`] in place.
+    #[inline]
+    pub(crate) fn reset(
+        &mut self,
+        t0: f64,
+        t1: f64,
+        y1: &SVector<f64, N>,
+    ) -> &mut [SVector<f64, N>; DENSE_TERMS] {
+        self.t0 = t0;
+        self.t1 = t1;
+        self.h = t1 - t0;
+        self.y1 = *y1;
+        &mut self.coeffs
+    }
+
     /// A placeholder of zero length at `t` with constant value `y`.
     pub fn constant(t: f64, y: SVector<f64, N>) -> Self {
         let mut coeffs = [SVector::zeros(); DENSE_TERMS];

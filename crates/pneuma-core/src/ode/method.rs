@@ -86,4 +86,18 @@ pub trait StepMethod<const N: usize>: Clone {
     /// `y1`), which the driver has accepted; anything evaluated at the old
     /// point (the Jacobian) is forgotten.
     fn accept<S>(&mut self, at: StepStart<'_, N, S>, h: f64, y1: &SVector<f64, N>) -> DenseStep<N>;
+
+    /// [`StepMethod::accept`] written into `out` (the driver's last step):
+    /// a method that builds the interpolant there saves a copy of it (a few
+    /// hundred bytes) per step.
+    #[inline]
+    fn accept_into<S>(
+        &mut self,
+        at: StepStart<'_, N, S>,
+        h: f64,
+        y1: &SVector<f64, N>,
+        out: &mut DenseStep<N>,
+    ) {
+        *out = self.accept(at, h, y1);
+    }
 }

@@ -12,7 +12,7 @@ use std::marker::PhantomData;
 
 use nalgebra::{Const, DimMin, SMatrix, SVector};
 
-use super::dense::{DenseStep, DENSE_TERMS};
+use super::dense::DenseStep;
 use super::linear::{Structure, StructuredLu};
 use super::method::{StepMethod, StepStart, Trial};
 use super::options::{Method, Stats};
@@ -223,6 +223,18 @@ where
         self.jac_valid = false;
         dense_output(T::TABLEAU, at.t, h, at.y, y1, &self.work.stages)
     }
+
+    #[inline]
+    fn accept_into<S>(
+        &mut self,
+        at: StepStart<'_, N, S>,
+        h: f64,
+        y1: &SVector<f64, N>,
+        out: &mut DenseStep<N>,
+    ) {
+        self.jac_valid = false;
+        dense_output_into(T::TABLEAU, at.t, h, at.y, y1, &self.work.stages, out);
+    }
 }
 
 /// The outcome of one Rosenbrock trial step (tests).
@@ -401,6 +413,22 @@ pub(crate) fn dense_output<const N: usize, const S: usize>(
     y1: &SVector<f64, N>,
     u: &[SVector<f64, N>; S],
 ) -> DenseStep<N> {
+    let mut out = DenseStep::constant(t, *y);
+    dense_output_into(tab, t, h, y, y1, u, &mut out);
+    out
+}
+
+/// [`dense_output`] written into `out`.
+#[inline]
+pub(crate) fn dense_output_into<const N: usize, const S: usize>(
+    tab: &RosenbrockTableau<S>,
+    t: f64,
+    h: f64,
+    y: &SVector<f64, N>,
+    y1: &SVector<f64, N>,
+    u: &[SVector<f64, N>; S],
+    out: &mut DenseStep<N>,
+) {
     let mut q = [SVector::<f64, N>::zeros(); 3];
     for (qk, dk) in q.iter_mut().zip(&tab.dense) {
         for (ui, &d) in u.iter().zip(dk) {
@@ -412,11 +440,10 @@ pub(crate) fn dense_output<const N: usize, const S: usize>(
     let [q1, q2, q3] = q;
     // (1−θ) y0 + θ (y1 + (1−θ)(q1 + θ (q2 + θ q3))) in monomials:
     // y0 + θ (y1 − y0 + q1) + θ² (q2 − q1) + θ³ (q3 − q2) − θ⁴ q3.
-    let mut coeffs = [SVector::<f64, N>::zeros(); DENSE_TERMS];
+    let coeffs = out.reset(t, t + h, y1);
     coeffs[0] = *y;
     coeffs[1] = y1 - y + q1;
     coeffs[2] = q2 - q1;
     coeffs[3] = q3 - q2;
     coeffs[4] = -q3;
-    DenseStep::new(t, t + h, coeffs, *y1)
 }

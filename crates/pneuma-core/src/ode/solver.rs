@@ -285,9 +285,8 @@ impl<'a, const N: usize, S: OdeSystem<N>, M: StepMethod<N>> Solver<'a, N, S, M> 
             y: &self.y,
             f: &self.f,
         };
-        // Built in place: the interpolant is a few hundred bytes, and a
-        // conditional between two of them is a copy per step.
-        self.last = self.method.accept(at, h, &trial.y1);
+        // Built in place: the interpolant is a few hundred bytes.
+        self.method.accept_into(at, h, &trial.y1, &mut self.last);
         if last {
             self.last.set_end_time(t1);
         }
