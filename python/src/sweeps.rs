@@ -5,10 +5,11 @@ use crate::errors::{Error, Result};
 use crate::studies::Study;
 use numpy::IntoPyArray;
 use pneuma_core::metric_info;
+use pneuma_core::ode::Isa;
 use pneuma_core::simulate::{AxisCache, DEFAULT_REUSE_BUDGET};
 use pneuma_doe::chunks::{self, Gather};
 use pneuma_doe::columns::{Column, Columns};
-use pneuma_doe::runner::run_ordered_with;
+use pneuma_doe::runner::run_ordered_lanes;
 use pneuma_doe::store::Cell;
 use pneuma_doe::study::Study as CoreStudy;
 use pneuma_doe::sweep::{finish, SweepResult};
@@ -213,9 +214,10 @@ fn finish_gathered(
 
 /// Runs every run of a study, then the analysis, the confirmation run and
 /// (when asked or when the study says `check_full`) the full grid, exactly
-/// as `pneuma sweep` does, without writing files. Each record goes into
-/// the outcomes and columns as it is done (none is kept); `reuse=False`
-/// simulates every axis in full (`pneuma sweep --no-reuse`).
+/// as `pneuma sweep` does (on the SIMD lanes too), without writing files.
+/// Each record goes into the outcomes and columns as it is done (none is
+/// kept); `reuse=False` simulates every axis in full (`pneuma sweep
+/// --no-reuse`).
 #[pyfunction]
 #[pyo3(signature = (study, threads=None, check_full=false, reuse=true))]
 pub(crate) fn sweep(
@@ -231,11 +233,12 @@ pub(crate) fn sweep(
         let cache = reuse.then(|| AxisCache::new(DEFAULT_REUSE_BUDGET));
         let mut gathered = Gather::new(&s);
         let runs = 1..s.run_count() + 1;
-        run_ordered_with(
+        run_ordered_lanes(
             &s,
             runs,
             |r| s.run_spec(r),
             cache.as_ref(),
+            Isa::preferred(),
             |rec| gathered.push(&rec),
         )?;
         finish_gathered(&s, gathered, full, reuse)

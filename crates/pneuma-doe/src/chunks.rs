@@ -7,8 +7,9 @@
 
 use crate::columns::Columns;
 use crate::outcome::Outcomes;
-use crate::runner::{run_indexed, run_one_with, RunRecord, SimRecord};
+use crate::runner::{run_ordered_lanes, RunRecord, SimRecord};
 use crate::study::Study;
+use pneuma_core::ode::Isa;
 use pneuma_core::simulate::{AxisCache, DEFAULT_REUSE_BUDGET};
 use pneuma_core::{FailureKind, Status};
 use serde::{Deserialize, Serialize};
@@ -48,9 +49,12 @@ pub enum ChunkError {
 /// Simulates the 1-based `runs` (any order, repeats allowed) in parallel in
 /// the current rayon pool (so `pool.install` chooses the threads) and calls
 /// `sink` with their records in the order given, each as soon as it and
-/// those before it are done ([`run_indexed`]). With `reuse`, identical axis
-/// runs are shared through a process-wide [`AxisCache`]: the same records,
-/// bit for bit, as a local sweep.
+/// those before it are done. They go the local sweep's way
+/// ([`run_ordered_lanes`]: batches of consecutive entries of `runs` on the
+/// SIMD lanes of [`Isa::preferred`]), so a chunk of consecutive runs is
+/// batched as a local sweep batches them. With `reuse`, identical axis
+/// runs are shared through a process-wide [`AxisCache`]. Either way the
+/// records are those of a local sweep, bit for bit.
 pub fn for_each_in_subset(
     study: &Study,
     runs: &[usize],
@@ -61,12 +65,15 @@ pub fn for_each_in_subset(
     if let Some(&r) = runs.iter().find(|&&r| r == 0 || r > n) {
         return Err(ChunkError::RunOutOfRange { run: r, runs: n });
     }
-    let specs: Vec<_> = runs.iter().filter_map(|&r| study.run_spec(r)).collect();
     let cache = reuse.then(process_cache);
-    let done: Result<(), std::convert::Infallible> = run_indexed(
-        0..specs.len(),
-        |i| run_one_with(study, &specs[i], cache),
-        |_, rec| {
+    // The lanes number the jobs 0..len; each job's spec names its run.
+    let done: Result<(), std::convert::Infallible> = run_ordered_lanes(
+        study,
+        0..runs.len(),
+        |i| study.run_spec(runs[i]),
+        cache,
+        Isa::preferred(),
+        |rec| {
             sink(rec);
             Ok(())
         },
@@ -283,9 +290,21 @@ levels = [0.1, 0.2]
         let all = run_all(&study, true);
         assert_eq!(all.len(), 4);
         assert_eq!(run_all(&study, false), all);
-        let part = run_subset(&study, &[3, 1], true).unwrap();
-        assert_eq!(part[0], all[2]);
-        assert_eq!(part[1], all[0]);
+        // The lanes give the scalar path's records.
+        let mut scalar = Vec::new();
+        crate::runner::run_ordered(
+            &study,
+            1..5,
+            |r| study.run_spec(r),
+            |rec| {
+                scalar.push(rec);
+                Ok::<(), ()>(())
+            },
+        )
+        .unwrap();
+        assert_eq!(all, scalar);
+        let part = run_subset(&study, &[3, 1, 3], true).unwrap();
+        assert_eq!(part, [&all[2], &all[0], &all[2]].map(Clone::clone));
         assert!(run_subset(&study, &[5], true).is_err());
     }
 
