@@ -104,6 +104,7 @@ def sweep(
 def run_chunk_packed(
     study: Study, runs: Sequence[int], threads: Optional[int] = None, reuse: bool = True
 ) -> bytes: ...
+def sweep_plan(study: Study, parts: int) -> List[List[int]]: ...
 def finish_packed(
     study: Study,
     chunks: Sequence[bytes],

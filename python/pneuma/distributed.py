@@ -1,7 +1,10 @@
 """Sweeps over a ``dask.distributed`` cluster.
 
 The run numbers of a study are split into chunks; each chunk is one task
-in which a worker runs the Rust engine on those runs. The study travels as
+in which a worker runs the Rust engine on those runs. By default the
+chunks keep together the runs that share axis runs (``_pneuma.sweep_plan``:
+on the 6,561 grid, those of one gain and load), since each worker process
+keeps its own cache of integrated axes. The study travels as
 its TOML text (a few kB) and each worker parses it once (a broadcast
 ``client.scatter`` costs more than the text); a chunk's records come back
 packed as bytes (every number as its bits, no text), and the client
@@ -76,6 +79,13 @@ def run_chunk(
     return _pneuma.run_chunk_packed(_parsed(study_toml, study_dir), runs, threads, reuse)
 
 
+def default_chunks(study: Study, client: Any) -> List[List[int]]:
+    """``CHUNKS_PER_THREAD`` chunks for every worker thread of ``client``,
+    each in run order, those runs together that share axis runs."""
+    threads = sum(client.nthreads().values()) or 1
+    return _pneuma.sweep_plan(study, CHUNKS_PER_THREAD * threads)
+
+
 def default_chunk_size(runs: int, client: Any) -> int:
     """``CHUNKS_PER_THREAD`` chunks for every worker thread of ``client``."""
     threads = sum(client.nthreads().values()) or 1
@@ -92,8 +102,9 @@ def sweep(
     reuse: bool = True,
 ) -> SweepResult:
     """Runs ``study`` on the workers of ``client`` (a ``dask.distributed.Client``)
-    in chunks of ``chunk_size`` runs (default: two chunks per worker
-    thread) and analyses the gathered runs.
+    in chunks of ``chunk_size`` consecutive runs (default:
+    ``default_chunks``, two per worker thread) and analyses the gathered
+    runs.
 
     ``threads_per_task`` sizes each task's rayon pool (default: all cores of
     the worker). ``reuse=False`` simulates every axis in full (as
@@ -103,15 +114,16 @@ def sweep(
     """
     if not isinstance(study, Study):
         raise TypeError("study must be a pneuma.Study")
-    runs = study.run_numbers
-    size = chunk_size if chunk_size is not None else default_chunk_size(len(runs), client)
-    parts = chunks(runs, size)
+    if chunk_size is None:
+        parts = default_chunks(study, client)
+    else:
+        parts = chunks(study.run_numbers, chunk_size)
     text, folder = study.toml, str(study.dir)
     futures = [
         client.submit(run_chunk, text, folder, part, threads_per_task, reuse, pure=False)
         for part in parts
     ]
-    # gather keeps the order of the futures, so the chunks come in run order.
+    # Each chunk is in run order; finish_packed merges them.
     packed = client.gather(futures)
     return _pneuma.finish_packed(study, packed, None, check_full, reuse)
 

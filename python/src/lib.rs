@@ -21,7 +21,7 @@ use analysis::{analyze, designs, orthogonal_array};
 use errors::{ConfigError, SolverError};
 use simulation::{simulate, Simulation};
 use studies::Study;
-use sweeps::{finish_packed, run_chunk_packed, sweep, PySweepResult};
+use sweeps::{finish_packed, run_chunk_packed, sweep, sweep_plan, PySweepResult};
 
 #[pymodule]
 fn _pneuma(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -36,6 +36,7 @@ fn _pneuma(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(run_chunk_packed, m)?)?;
     m.add_function(wrap_pyfunction!(finish_packed, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_plan, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(orthogonal_array, m)?)?;
     m.add_function(wrap_pyfunction!(designs, m)?)?;

@@ -263,9 +263,16 @@ pub(crate) fn run_chunk_packed<'py>(
     Ok(PyBytes::new(py, &bytes))
 }
 
+/// The runs of a study cut into at most `parts` chunks, each in run order,
+/// those that share axis runs together (`pneuma_doe::chunks::plan`).
+#[pyfunction]
+pub(crate) fn sweep_plan(study: &Study, parts: usize) -> Vec<Vec<usize>> {
+    chunks::plan(&study.inner, parts)
+}
+
 /// The analysis of a sweep whose runs were computed elsewhere: `chunks`
-/// are the bytes of `run_chunk_packed`, in run order, covering every run
-/// once.
+/// are the bytes of `run_chunk_packed`, each in increasing run order,
+/// together covering every run once (merged into run order).
 #[pyfunction]
 #[pyo3(signature = (study, chunks, threads=None, check_full=false, reuse=true))]
 pub(crate) fn finish_packed(
@@ -280,9 +287,8 @@ pub(crate) fn finish_packed(
     let full = check_full || s.file.study.check_full;
     let (table, result) = in_pool(py, threads, || {
         let mut gathered = Gather::new(&s);
-        for chunk in &chunks {
-            gathered.unpack(chunk)?;
-        }
+        let chunks: Vec<&[u8]> = chunks.iter().map(|c| &c[..]).collect();
+        gathered.unpack_merged(&chunks)?;
         finish_gathered(&s, gathered, full, reuse)
     })?;
     sweep_output(py, table, &result)

@@ -69,6 +69,44 @@ def test_default_chunk_size_gives_two_chunks_per_worker_thread(dask_client):
     assert pd_.default_chunk_size(3, dask_client) == 1
 
 
+#: A full factorial with a factor on each axis and the load on both.
+GRID = """
+[study]
+name = "grid"
+design = "full-factorial"
+profile = "paper"
+t_end = 0.05
+[[factor]]
+name = "A"
+parameters = "cylinder_a.stroke"
+levels = [0.1, 0.2, 0.3]
+[[factor]]
+name = "M"
+parameters = "load_mass"
+levels = [1.5, 3.0]
+[[factor]]
+name = "B"
+parameters = "cylinder_b.stroke"
+levels = [0.1, 0.2]
+"""
+
+
+def test_default_chunks_keep_a_shared_level_together_and_gather_in_any_order(
+    tmp_path, dask_client
+):
+    study = pneuma.Study.from_toml_text(GRID, str(tmp_path))
+    parts = pd_.default_chunks(study, dask_client)
+    # Two load levels (run r has level (r - 1) // 2 % 2), 12 runs, 4 chunks.
+    load = lambda r: (r - 1) // 2 % 2  # noqa: E731
+    assert parts == [[1, 2, 5, 6, 9, 10][i : i + 3] for i in (0, 3)] + [
+        [3, 4, 7, 8, 11, 12][i : i + 3] for i in (0, 3)
+    ]
+    assert all(len({load(r) for r in p}) == 1 for p in parts)
+    packed = [pneuma._pneuma.run_chunk_packed(study, p, 1) for p in parts]
+    merged = pneuma._pneuma.finish_packed(study, packed[::-1])
+    assert_same_runs(merged, pneuma.sweep(study))
+
+
 def test_packed_chunks_must_cover_every_run_in_order(root):
     study = pneuma.Study.from_toml(root / "studies" / "l9.toml")
     first = pneuma._pneuma.run_chunk_packed(study, [1, 2])

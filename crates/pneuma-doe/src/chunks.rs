@@ -9,8 +9,9 @@ use crate::columns::Columns;
 use crate::outcome::Outcomes;
 use crate::runner::{run_ordered_lanes, RunRecord, SimRecord};
 use crate::study::Study;
+use pneuma_core::model::uncoupled_axes;
 use pneuma_core::ode::Isa;
-use pneuma_core::simulate::{AxisCache, DEFAULT_REUSE_BUDGET};
+use pneuma_core::simulate::{AxisCache, AxisJob, DEFAULT_REUSE_BUDGET};
 use pneuma_core::{FailureKind, Status};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
@@ -106,6 +107,72 @@ fn process_cache() -> &'static AxisCache {
 pub fn run_all(study: &Study, reuse: bool) -> Vec<RunRecord> {
     let all: Vec<usize> = (1..=study.run_count()).collect();
     run_subset(study, &all, reuse).unwrap_or_default()
+}
+
+/// The runs of `study` cut into at most `parts` chunks of about equal
+/// size for workers that each keep an axis cache ([`run_packed`] with
+/// reuse): runs that share a level of every factor both axes depend on
+/// (on the 6,561 grid the gain K and the load ML) are kept together, in
+/// run order, so the axis runs of a chunk are mostly its own and a
+/// worker integrates few that another worker integrates too. Without
+/// such factors (or with a coupled profile, or a sampled design) the
+/// chunks are consecutive runs. Each chunk is in increasing run order;
+/// [`Gather::unpack_merged`] puts them back into run order.
+pub fn plan(study: &Study, parts: usize) -> Vec<Vec<usize>> {
+    let n = study.run_count();
+    let shared = shared_factors(study);
+    let mut order: Vec<(Vec<usize>, usize)> = (1..=n)
+        .map(|r| {
+            let row = study.design.as_ref().and_then(|d| d.run(r - 1));
+            let key = row.map_or_else(Vec::new, |row| shared.iter().map(|&f| row[f]).collect());
+            (key, r)
+        })
+        .collect();
+    order.sort_unstable();
+    let size = n.div_ceil(parts.max(1)).max(1);
+    order
+        .chunks(size)
+        .map(|c| c.iter().map(|&(_, r)| r).collect())
+        .collect()
+}
+
+/// The factors whose level changes both axes' integration ([`AxisJob`]):
+/// each level of each factor tried on run 1's levels (a few parameter
+/// sets, no simulation). Empty for a coupled profile (no axis reuse) or
+/// a design without levels.
+fn shared_factors(study: &Study) -> Vec<usize> {
+    let Some(levels) = study
+        .run_spec(1)
+        .and_then(|s| s.levels.into_iter().collect::<Option<Vec<usize>>>())
+    else {
+        return Vec::new();
+    };
+    let jobs = |levels: &[usize]| -> Option<[Vec<u8>; 2]> {
+        let p = study
+            .params_with(&study.settings_at_levels(levels), 0)
+            .ok()?;
+        let axes = uncoupled_axes(&p)?;
+        Some(axes.map(|(axis, mass)| {
+            bincode::serialize(&AxisJob::new(&p, axis, mass)).unwrap_or_default()
+        }))
+    };
+    let Some(base) = jobs(&levels) else {
+        return Vec::new();
+    };
+    (0..levels.len())
+        .filter(|&f| {
+            let mut moved = [false; 2];
+            for l in 1..=study.file.factors[f].levels.len() {
+                let mut other = levels.clone();
+                other[f] = l;
+                if let Some(k) = jobs(&other) {
+                    moved[0] |= k[0] != base[0];
+                    moved[1] |= k[1] != base[1];
+                }
+            }
+            moved == [true, true]
+        })
+        .collect()
 }
 
 /// The packed form of a simulation record: every number as its bits.
@@ -233,24 +300,50 @@ impl<'s> Gather<'s> {
 
     /// Adds the records of a chunk packed by [`run_packed`].
     pub fn unpack(&mut self, bytes: &[u8]) -> Result<(), ChunkError> {
-        let mut rest = bytes;
-        while !rest.is_empty() {
-            let (run, sims): (u64, Vec<PackedSim>) = bincode::deserialize_from(&mut rest)
-                .map_err(|e| ChunkError::BadPack(e.to_string()))?;
-            let sims = sims
-                .into_iter()
-                .map(PackedSim::into_record)
-                .collect::<Result<_, _>>()?;
-            let run = usize::try_from(run).unwrap_or(usize::MAX);
-            if run == 0 || run > self.study.run_count() {
-                return Err(ChunkError::RunOutOfRange {
-                    run,
-                    runs: self.study.run_count(),
-                });
+        self.unpack_merged(&[bytes])
+    }
+
+    /// Adds the records of chunks packed by [`run_packed`], each in
+    /// increasing run order (as [`plan`] makes them), merged into run
+    /// order: one record of each chunk decoded at a time.
+    pub fn unpack_merged(&mut self, chunks: &[&[u8]]) -> Result<(), ChunkError> {
+        let mut rests: Vec<&[u8]> = chunks.to_vec();
+        let mut heads = Vec::with_capacity(rests.len());
+        for rest in &mut rests {
+            heads.push(self.decode(rest)?);
+        }
+        // The chunk whose next record has the lowest run.
+        while let Some(i) = (0..heads.len())
+            .filter(|&i| heads[i].is_some())
+            .min_by_key(|&i| heads[i].as_ref().map(|r| r.run))
+        {
+            if let Some(rec) = heads[i].take() {
+                self.push(&rec)?;
             }
-            self.push(&RunRecord { run, sims })?;
+            heads[i] = self.decode(&mut rests[i])?;
         }
         Ok(())
+    }
+
+    /// The next record of a packed chunk, None at its end.
+    fn decode(&self, rest: &mut &[u8]) -> Result<Option<RunRecord>, ChunkError> {
+        if rest.is_empty() {
+            return Ok(None);
+        }
+        let (run, sims): (u64, Vec<PackedSim>) =
+            bincode::deserialize_from(rest).map_err(|e| ChunkError::BadPack(e.to_string()))?;
+        let sims = sims
+            .into_iter()
+            .map(PackedSim::into_record)
+            .collect::<Result<_, _>>()?;
+        let run = usize::try_from(run).unwrap_or(usize::MAX);
+        if run == 0 || run > self.study.run_count() {
+            return Err(ChunkError::RunOutOfRange {
+                run,
+                runs: self.study.run_count(),
+            });
+        }
+        Ok(Some(RunRecord { run, sims }))
     }
 
     /// The outcomes and columns of every run, or the first run missing.
@@ -335,6 +428,74 @@ levels = [0.1, 0.2]
         assert!(
             matches!(garbage, Err(ChunkError::BadPack(_))),
             "{garbage:?}"
+        );
+    }
+
+    /// A full factorial with a factor on each axis and one (the load) on
+    /// both; `PROFILE` is replaced.
+    const GRID: &str = r#"
+[study]
+name = "grid"
+design = "full-factorial"
+profile = "PROFILE"
+t_end = 0.05
+[[factor]]
+name = "A"
+parameters = "cylinder_a.stroke"
+levels = [0.1, 0.2]
+[[factor]]
+name = "M"
+parameters = "load_mass"
+levels = [1.5, 3.0, 4.5]
+[[factor]]
+name = "B"
+parameters = "cylinder_b.stroke"
+levels = [0.1, 0.2]
+"#;
+
+    #[test]
+    fn a_plan_keeps_the_runs_of_a_shared_level_together_and_gathers_back() {
+        let grid = |profile| {
+            let text = GRID.replace("PROFILE", profile);
+            Study::from_toml(&text, std::path::Path::new(".")).unwrap()
+        };
+        let study = grid("paper");
+        assert_eq!(shared_factors(&study), [1]);
+        let parts = plan(&study, 3);
+        // Run r has load level ((r - 1) / 2) % 3 + 1.
+        let load = |r: usize| (r - 1) / 2 % 3;
+        for part in &parts {
+            assert_eq!(part.len(), 4);
+            assert!(part.windows(2).all(|w| w[0] < w[1]), "{part:?}");
+            assert!(part.iter().all(|&r| load(r) == load(part[0])), "{part:?}");
+        }
+        let mut all: Vec<usize> = parts.concat();
+        all.sort_unstable();
+        assert_eq!(all, (1..=12).collect::<Vec<_>>());
+        // Gathered back into run order: the columns of the whole sweep.
+        let mut expected = Columns::new(&study);
+        run_all(&study, false)
+            .iter()
+            .for_each(|r| expected.push(&study, r));
+        let packed: Vec<Vec<u8>> = parts
+            .iter()
+            .map(|p| run_packed(&study, p, true).unwrap())
+            .collect();
+        let chunks: Vec<&[u8]> = packed.iter().map(Vec::as_slice).collect();
+        let mut g = Gather::new(&study);
+        g.unpack_merged(&chunks).unwrap();
+        assert_eq!(g.finish().unwrap().1, expected);
+        let mut g = Gather::new(&study);
+        assert_eq!(
+            g.unpack_merged(&chunks[1..]),
+            Err(ChunkError::MissingRun { run: 1 })
+        );
+        // A coupled profile shares no axis runs: consecutive chunks.
+        let coupled = grid("physical");
+        assert!(shared_factors(&coupled).is_empty());
+        assert_eq!(
+            plan(&coupled, 5),
+            [[1, 2, 3], [4, 5, 6], [7, 8, 9], [10, 11, 12]]
         );
     }
 
