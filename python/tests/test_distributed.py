@@ -102,9 +102,13 @@ def test_default_chunks_keep_a_shared_level_together_and_gather_in_any_order(
         [3, 4, 7, 8, 11, 12][i : i + 3] for i in (0, 3)
     ]
     assert all(len({load(r) for r in p}) == 1 for p in parts)
+    # Chunks of several groups are in run order too, and merge back.
+    parts = pneuma._pneuma.sweep_plan(study, 3)
+    assert parts == [[1, 2, 5, 6], [3, 4, 9, 10], [7, 8, 11, 12]]
     packed = [pneuma._pneuma.run_chunk_packed(study, p, 1) for p in parts]
     merged = pneuma._pneuma.finish_packed(study, packed[::-1])
     assert_same_runs(merged, pneuma.sweep(study))
+    assert_same_runs(pd_.sweep(study, dask_client), merged)
 
 
 def test_packed_chunks_must_cover_every_run_in_order(root):

@@ -132,7 +132,11 @@ pub fn plan(study: &Study, parts: usize) -> Vec<Vec<usize>> {
     let size = n.div_ceil(parts.max(1)).max(1);
     order
         .chunks(size)
-        .map(|c| c.iter().map(|&(_, r)| r).collect())
+        .map(|c| {
+            let mut runs: Vec<usize> = c.iter().map(|&(_, r)| r).collect();
+            runs.sort_unstable();
+            runs
+        })
         .collect()
 }
 
@@ -472,6 +476,8 @@ levels = [0.1, 0.2]
         let mut all: Vec<usize> = parts.concat();
         all.sort_unstable();
         assert_eq!(all, (1..=12).collect::<Vec<_>>());
+        // Two chunks of the three load levels: each in run order.
+        assert_eq!(plan(&study, 2), [[1, 2, 3, 4, 7, 8], [5, 6, 9, 10, 11, 12]]);
         // Gathered back into run order: the columns of the whole sweep.
         let mut expected = Columns::new(&study);
         run_all(&study, false)
