@@ -8,8 +8,10 @@ timed):
 * local: ``pneuma.sweep(study, threads=2)`` (rayon, 2 threads);
 * dask: ``pneuma.distributed.sweep(study, client, chunk_size)`` on a
   ``LocalCluster(n_workers=2, threads_per_worker=1, processes=True)``,
-  each task on one rayon thread (``threads_per_task=1``); the chunk size
-  is the default (two chunks per worker thread) unless given.
+  each task on one rayon thread (``threads_per_task=1``); the chunks are
+  the default (``pneuma.distributed.default_chunks``: two per worker
+  thread, the runs that share axis runs together) unless a chunk size
+  (consecutive runs) is given.
 
 ``--no-reuse`` turns the sharing of identical axis runs off on both sides.
 

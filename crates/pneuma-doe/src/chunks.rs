@@ -1,5 +1,6 @@
 //! Pieces of a sweep for embedders (the Python bindings, a distributed
-//! runner): run a chosen subset of a study's runs in the current rayon pool,
+//! runner): cut a study's runs into chunks that share axis runs
+//! ([`plan`]), run a chosen subset of them in the current rayon pool,
 //! pack their records into bytes for the trip back ([`run_packed`]) and
 //! gather packed chunks into the outcomes and runs.csv columns of a whole
 //! sweep ([`Gather`]), without text and without holding every record; then
