@@ -363,8 +363,11 @@ impl<T> Kept<T> {
         self.steps.push(s);
     }
 
-    /// Every step, unless they were dropped.
-    fn into_steps(self) -> Option<Vec<T>> {
+    /// Every step, unless they were dropped, without spare capacity: a
+    /// sweep's axis cache keeps them, and the doubling growth left up to
+    /// half of the allocation unused.
+    fn into_steps(mut self) -> Option<Vec<T>> {
+        self.steps.shrink_to_fit();
         (!self.dropped).then_some(self.steps)
     }
 }

@@ -14,7 +14,7 @@ mod reuse;
 mod split;
 
 pub use lanes::simulate_many;
-pub use reuse::{AxisCache, DEFAULT_REUSE_BUDGET};
+pub use reuse::{lookup_hashes, AxisCache, DEFAULT_REUSE_BUDGET};
 pub use split::{AxisJob, AxisOutcome};
 
 /// Why a run produced no metrics.

@@ -9,7 +9,7 @@ use crate::study::{RunSpec, Study};
 use pneuma_core::config::ConfigError;
 use pneuma_core::metric_table::{metric_values, METRICS};
 use pneuma_core::ode::Isa;
-use pneuma_core::simulate::{simulate_many, simulate_reusing, AxisCache};
+use pneuma_core::simulate::{lookup_hashes, simulate_many, simulate_reusing, AxisCache};
 use pneuma_core::{simulate, Params, Run};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -142,6 +142,34 @@ pub fn run_one_with(study: &Study, spec: &RunSpec, cache: Option<&AxisCache>) ->
     }
 }
 
+/// An axis cache of `budget` bytes for the runs `todo` (settings from
+/// `spec_of`, as for [`run_ordered_with`]), told the order in which they
+/// will look their axes up ([`AxisCache::planned`]), so that it keeps what
+/// is used again soonest and drops what is not used again. Each
+/// simulation's parameters are made once beforehand (in parallel) for the
+/// hashes of its two axis keys: 16 bytes a simulation.
+pub fn planned_cache(
+    study: &Study,
+    todo: std::ops::Range<usize>,
+    spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
+    budget: u64,
+) -> AxisCache {
+    use rayon::prelude::*;
+    let conditions = study.noise_conditions.len();
+    let spec_of = &spec_of;
+    let hashes: Vec<[u64; 2]> = todo
+        .into_par_iter()
+        .flat_map_iter(|r| {
+            let spec = spec_of(r);
+            (0..conditions).filter_map(move |c| {
+                let p = study.params(spec.as_ref()?, c).ok()?;
+                lookup_hashes(&p)
+            })
+        })
+        .collect();
+    AxisCache::planned(budget, hashes.into_iter().flatten())
+}
+
 /// Runs the 1-based runs `todo` of a study in parallel and calls `sink`
 /// with each record in run order (see [`run_indexed`]). `spec_of` makes a
 /// run's settings from its number (the study's own runs:
@@ -203,8 +231,13 @@ pub fn run_ordered_lanes<E>(
 ) -> Result<(), E> {
     let (start, end) = (todo.start, todo.end);
     let batches = todo.len().div_ceil(LANE_BATCH);
-    run_indexed(
+    // The window counts runs, not batches: 16 times more records waiting
+    // would be 4,096 runs on 2 threads (about 1.3 MB of records on the
+    // 6,561 grid with reuse, where hit-only batches race ahead of one that
+    // integrates).
+    run_indexed_within(
         0..batches,
+        WAITING_PER_THREAD.div_ceil(LANE_BATCH),
         |b| {
             let first = start + b * LANE_BATCH;
             let runs = first..(first + LANE_BATCH).min(end);
@@ -290,6 +323,17 @@ fn run_batch(
 pub fn run_indexed<R: Send, E>(
     todo: std::ops::Range<usize>,
     job: impl Fn(usize) -> R + Sync,
+    sink: impl FnMut(usize, R) -> Result<(), E>,
+) -> Result<(), E> {
+    run_indexed_within(todo, WAITING_PER_THREAD, job, sink)
+}
+
+/// [`run_indexed`] with at most `waiting_per_thread` x `N` results done and
+/// not yet delivered.
+fn run_indexed_within<R: Send, E>(
+    todo: std::ops::Range<usize>,
+    waiting_per_thread: usize,
+    job: impl Fn(usize) -> R + Sync,
     mut sink: impl FnMut(usize, R) -> Result<(), E>,
 ) -> Result<(), E> {
     let next_job = AtomicUsize::new(0);
@@ -298,7 +342,7 @@ pub fn run_indexed<R: Send, E>(
     let start = todo.start;
     let len = todo.len();
     let threads = rayon::current_num_threads().max(1);
-    let window = WAITING_PER_THREAD * threads;
+    let window = waiting_per_thread.max(1) * threads;
     // Takes the next job, if any is left, the work goes on and the
     // window of undelivered results has room.
     let take = || {

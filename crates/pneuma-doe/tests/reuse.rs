@@ -6,7 +6,7 @@
 use pneuma_core::ode::Isa;
 use pneuma_core::simulate::{AxisCache, AxisJob};
 use pneuma_core::{model::uncoupled_axes, Params};
-use pneuma_doe::runner::{run_ordered_lanes, run_ordered_with, RunRecord};
+use pneuma_doe::runner::{planned_cache, run_ordered_lanes, run_ordered_with, RunRecord};
 use pneuma_doe::study::Study;
 use std::path::Path;
 
@@ -45,6 +45,17 @@ fn records_on(
     lanes: Option<Isa>,
 ) -> (Vec<RunRecord>, (u64, u64)) {
     let cache = budget.map(AxisCache::new);
+    let out = records_with(study, cache.as_ref(), threads, lanes);
+    (out, cache.map_or((0, 0), |c| c.counts()))
+}
+
+/// Every record of the study through `cache`, on the lanes of `lanes`.
+fn records_with(
+    study: &Study,
+    cache: Option<&AxisCache>,
+    threads: usize,
+    lanes: Option<Isa>,
+) -> Vec<RunRecord> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -56,18 +67,11 @@ fn records_on(
         Ok::<(), ()>(())
     };
     pool.install(|| match lanes {
-        None => run_ordered_with(study, runs, |r| study.run_spec(r), cache.as_ref(), sink),
-        Some(isa) => run_ordered_lanes(
-            study,
-            runs,
-            |r| study.run_spec(r),
-            cache.as_ref(),
-            isa,
-            sink,
-        ),
+        None => run_ordered_with(study, runs, |r| study.run_spec(r), cache, sink),
+        Some(isa) => run_ordered_lanes(study, runs, |r| study.run_spec(r), cache, isa, sink),
     })
     .unwrap();
-    (out, cache.map_or((0, 0), |c| c.counts()))
+    out
 }
 
 #[test]
@@ -128,4 +132,30 @@ fn an_axis_job_holds_what_the_model_makes_the_axis_depend_on() {
     assert_eq!(changed(&|p| p.simulation.rtol = 1e-7), [true, true]);
     assert_eq!(changed(&|p| p.simulation.t_end = 2.0), [true, true]);
     assert_eq!(changed(&|p| p.gas.temperature = 300.0), [true, true]);
+}
+
+#[test]
+fn a_planned_cache_keeps_what_comes_back_soonest_and_ends_empty() {
+    let path = Path::new(STUDIES).join("grid-729.toml");
+    let study = Study::from_file(&path).expect("grid-729");
+    let (full, _) = records(&study, None, 1);
+    let runs = 1..study.run_count() + 1;
+    let (_, (_, lru_misses)) = records(&study, Some(100_000), 1);
+    for lanes in [None, Some(Isa::preferred())] {
+        let cache = planned_cache(&study, runs.clone(), |r| study.run_spec(r), 100_000);
+        let planned = records_with(&study, Some(&cache), 1, lanes);
+        assert!(planned == full, "lanes {lanes:?}");
+        let (hits, misses) = cache.counts();
+        // The same 100 kB, told the order: fewer integrations than by
+        // recency (261 against 397), and at least one per distinct axis.
+        assert!(
+            misses >= 54 && 4 * misses < 3 * lru_misses,
+            "{misses} misses planned, {lru_misses} lru, lanes {lanes:?}"
+        );
+        if lanes.is_none() {
+            assert_eq!(hits + misses, 2 * 729);
+        }
+        // Each entry went at its last use.
+        assert_eq!(cache.held(), (0, 0), "lanes {lanes:?}");
+    }
 }

@@ -12,7 +12,10 @@
 
 use super::split::{AxisJob, AxisOutcome};
 use super::SimulationError;
+use crate::params::Params;
 use std::cell::RefCell;
+use std::collections::HashMap;
+use std::hash::Hasher;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
@@ -24,10 +27,11 @@ thread_local! {
 }
 
 /// Default byte budget of a sweep's [`AxisCache`]: 2 MiB, about 55 axis
-/// runs of 500 steps (72 bytes a step) or 550 of 50. On the 3^8 grid it
-/// holds the axis runs of the current block of axis A's factors and most of
-/// axis B's (1,932 axis integrations instead of 13,122; 486 are distinct);
-/// a larger budget saves little time and costs peak memory.
+/// runs of 500 steps (72 bytes a step) or 550 of 50. On the 3^8 grid,
+/// planned, it integrates 716 axis runs instead of 13,122 (486 are
+/// distinct; 1,845 with least-recently-used eviction); 1 MiB would cost
+/// 2,412 and save little peak memory, which the steps of the axes being
+/// integrated and the allocator's fragmentation dominate.
 pub const DEFAULT_REUSE_BUDGET: u64 = 2 << 20;
 
 /// Bytes an entry costs besides its kept steps: key, summary, counters,
@@ -40,18 +44,123 @@ fn entry_bytes(key: &[u8], val: &AxisOutcome) -> usize {
     key.len() + steps * std::mem::size_of::<crate::ode::DenseStep<1>>() + ENTRY_OVERHEAD
 }
 
-/// The entries, least recently used first out, and their bytes.
+/// A kept outcome and the position of its next look-up ([`NEVER`] without
+/// a plan, or when the plan has no further one).
+struct Entry {
+    outcome: Arc<AxisOutcome>,
+    next: u32,
+}
+
+/// The entries, least recently used first out, their bytes and the plan.
 struct Entries {
-    map: lru::LruCache<Vec<u8>, Arc<AxisOutcome>>,
+    map: lru::LruCache<Vec<u8>, Entry>,
     bytes: usize,
+    plan: Option<Plan>,
+}
+
+/// A look-up position that never comes.
+const NEVER: u32 = u32::MAX;
+
+/// The order of the look-ups a sweep will make, known before it starts:
+/// for each key (by its hash), the positions of its look-ups in run order
+/// (A then B of each simulation), and how many of them were made so far.
+/// A colliding hash, or look-ups out of order, only mislead the policy,
+/// never a result: the map itself is keyed on the whole key.
+struct Plan {
+    uses: HashMap<u64, (Vec<u32>, usize)>,
+}
+
+impl Plan {
+    fn new(hashes: impl IntoIterator<Item = u64>) -> Plan {
+        let mut uses: HashMap<u64, (Vec<u32>, usize)> = HashMap::new();
+        for (at, h) in hashes.into_iter().enumerate() {
+            let at = u32::try_from(at).unwrap_or(NEVER - 1);
+            uses.entry(h).or_default().0.push(at);
+        }
+        for (at, _) in uses.values_mut() {
+            at.shrink_to_fit();
+        }
+        Plan { uses }
+    }
+
+    /// Counts a look-up of `key`, and gives the position of its next one.
+    fn look_up(&mut self, key: &[u8]) -> u32 {
+        match self.uses.get_mut(&key_hash(key)) {
+            Some((at, seen)) => {
+                *seen += 1;
+                at.get(*seen).copied().unwrap_or(NEVER)
+            }
+            None => NEVER,
+        }
+    }
+
+    /// The position of the next look-up of `key` still to come.
+    fn next_use(&self, key: &[u8]) -> u32 {
+        self.uses
+            .get(&key_hash(key))
+            .and_then(|(at, seen)| at.get(*seen).copied())
+            .unwrap_or(NEVER)
+    }
+}
+
+/// The 64-bit hash of a serialised key (SipHash with fixed keys: the same
+/// in every process).
+fn key_hash(key: &[u8]) -> u64 {
+    let mut h = std::hash::DefaultHasher::new();
+    h.write(key);
+    h.finish()
+}
+
+/// The hashes of the keys a run of `p` looks its axes up under, A then B,
+/// for [`AxisCache::planned`]; None when its profile is coupled (no axis
+/// is looked up).
+pub fn lookup_hashes(p: &Params) -> Option<[u64; 2]> {
+    let axes = crate::model::uncoupled_axes(p)?;
+    KEY.with_borrow_mut(|key| {
+        let mut hashes = [0; 2];
+        for (h, (axis, mass)) in hashes.iter_mut().zip(axes) {
+            key.clear();
+            bincode::serialize_into(&mut *key, &AxisJob::new(p, axis, mass)).ok()?;
+            *h = key_hash(key);
+        }
+        Some(hashes)
+    })
+}
+
+/// Under a plan, evicts the entries looked up again farthest in the future
+/// until `bytes` more fit in the budget; false when the new entry, next
+/// looked up at `next`, is itself the one to go (then nothing is evicted
+/// that would come back sooner).
+fn make_room(e: &mut Entries, bytes: usize, next: u32, budget: usize) -> bool {
+    if next == NEVER {
+        return false;
+    }
+    while e.bytes + bytes > budget {
+        let farthest = e.map.iter().max_by_key(|(_, v)| v.next);
+        let Some((k, _)) = farthest.filter(|(_, v)| v.next > next) else {
+            return false;
+        };
+        let k = k.clone();
+        if let Some(old) = e.map.pop(&k) {
+            e.bytes -= entry_bytes(&k, &old.outcome);
+        }
+    }
+    true
 }
 
 /// A bounded map from axis jobs to their outcomes, shared by the workers
 /// of a sweep behind one lock (held for a look-up or an insertion, never
-/// while integrating). Once the byte budget is reached the least recently
-/// used entries go: a full factorial in run order comes back to an axis
-/// after a fixed number of runs, so recency is what predicts reuse. Failed
-/// axis runs are not kept.
+/// while integrating). Failed axis runs are not kept.
+///
+/// Once the byte budget is reached, which entry goes depends on what the
+/// cache knows of the look-ups to come:
+/// - [`planned`](Self::planned) (a sweep, which knows every run before it
+///   starts): the entry looked up again farthest in the future goes, and a
+///   new outcome that would be that one is not kept (Belady's rule); an
+///   entry is dropped at its last look-up. A full factorial comes back to
+///   the axes of its slowest factors cyclically, where recency is the
+///   worst guide.
+/// - [`new`](Self::new): the least recently used entry goes.
 pub struct AxisCache {
     entries: Mutex<Entries>,
     budget: usize,
@@ -72,10 +181,23 @@ pub(super) enum Lookup {
 impl AxisCache {
     /// An empty cache of at most `budget` bytes (about).
     pub fn new(budget: u64) -> AxisCache {
+        Self::with_plan(budget, None)
+    }
+
+    /// An empty cache of at most `budget` bytes that will be asked for the
+    /// keys of `hashes` in this order ([`lookup_hashes`] of each run's
+    /// parameters, in run order), and so keeps what is used again soonest.
+    /// Look-ups out of this order still give the right outcomes.
+    pub fn planned(budget: u64, hashes: impl IntoIterator<Item = u64>) -> AxisCache {
+        Self::with_plan(budget, Some(Plan::new(hashes)))
+    }
+
+    fn with_plan(budget: u64, plan: Option<Plan>) -> AxisCache {
         AxisCache {
             entries: Mutex::new(Entries {
                 map: lru::LruCache::unbounded(),
                 bytes: 0,
+                plan,
             }),
             budget: usize::try_from(budget).unwrap_or(usize::MAX),
             hits: AtomicU64::new(0),
@@ -111,18 +233,29 @@ impl AxisCache {
             if bincode::serialize_into(&mut *key, job).is_err() {
                 return Lookup::Unkeyed;
             }
-            match self.lock().map.get(key.as_slice()) {
-                Some(found) => {
-                    self.hits.fetch_add(1, Ordering::Relaxed);
-                    Lookup::Found(Arc::clone(found))
+            let mut e = self.lock();
+            let next = e.plan.as_mut().map(|p| p.look_up(key));
+            let Some(found) = e.map.get_mut(key.as_slice()) else {
+                return Lookup::Missing(key.clone());
+            };
+            self.hits.fetch_add(1, Ordering::Relaxed);
+            let outcome = Arc::clone(&found.outcome);
+            match next {
+                // Its last use: the entry goes now.
+                Some(NEVER) => {
+                    if let Some((k, old)) = e.map.pop_entry(key.as_slice()) {
+                        e.bytes -= entry_bytes(&k, &old.outcome);
+                    }
                 }
-                None => Lookup::Missing(key.clone()),
+                Some(next) => found.next = next,
+                None => {}
             }
+            Lookup::Found(outcome)
         })
     }
 
     /// Keeps `outcome`, integrated after [`find`](Self::find) missed `key`,
-    /// evicting the least recently used entries beyond the budget.
+    /// evicting entries beyond the budget (see [`AxisCache`]).
     pub(super) fn store(&self, key: Vec<u8>, outcome: &Arc<AxisOutcome>) {
         self.misses.fetch_add(1, Ordering::Relaxed);
         let bytes = entry_bytes(&key, outcome);
@@ -130,15 +263,24 @@ impl AxisCache {
             return;
         }
         let mut e = self.lock();
-        if let Some((k, old)) = e.map.push(key, Arc::clone(outcome)) {
-            e.bytes -= entry_bytes(&k, &old);
+        let e = &mut *e;
+        let next = e.plan.as_ref().map_or(NEVER, |p| p.next_use(&key));
+        if e.plan.is_some() && !make_room(e, bytes, next, self.budget) {
+            return;
+        }
+        let entry = Entry {
+            outcome: Arc::clone(outcome),
+            next,
+        };
+        if let Some((k, old)) = e.map.push(key, entry) {
+            e.bytes -= entry_bytes(&k, &old.outcome);
         }
         e.bytes += bytes;
         while e.bytes > self.budget {
             let Some((k, old)) = e.map.pop_lru() else {
                 break;
             };
-            e.bytes -= entry_bytes(&k, &old);
+            e.bytes -= entry_bytes(&k, &old.outcome);
         }
     }
 

@@ -6,10 +6,10 @@ use super::{check_sn_domain, SweepError};
 use crate::analysis::sn_ratio;
 use crate::design::Design;
 use crate::outcome::{Outcomes, StatusKind};
-use crate::runner::run_ordered_with;
+use crate::runner::{planned_cache, run_ordered_with};
 use crate::study::{RunSpec, Study};
 use crate::taguchi::Analysis;
-use pneuma_core::simulate::AxisCache;
+use pneuma_core::simulate::DEFAULT_REUSE_BUDGET;
 use serde::Serialize;
 
 /// The full grid of the factors' levels, and what it says about the array.
@@ -37,21 +37,21 @@ pub struct FullCheck {
 }
 
 /// Simulates every level combination of `grid` (in parallel) and ranks
-/// them by S/N against analysis `a`'s optimum, sharing axis runs through
-/// `cache` (None: no reuse).
+/// them by S/N against analysis `a`'s optimum, sharing identical axis runs
+/// when `reuse`.
 pub(crate) fn full_grid(
     study: &Study,
     grid: &Design,
     a: &Analysis,
     tol: f64,
     design_outcomes: &Outcomes,
-    cache: Option<&AxisCache>,
+    reuse: bool,
 ) -> Result<FullCheck, SweepError> {
     let simulated;
     let outcomes = if is_the_design(study, grid, design_outcomes) {
         design_outcomes
     } else {
-        simulated = simulate_grid(study, grid, cache);
+        simulated = simulate_grid(study, grid, reuse);
         &simulated
     };
     check_sn_domain(study, outcomes, "--check-full: the full grid's")?;
@@ -68,7 +68,7 @@ fn is_the_design(study: &Study, grid: &Design, outcomes: &Outcomes) -> bool {
 }
 
 /// The outcomes of every design of the grid, in grid order.
-fn simulate_grid(study: &Study, grid: &Design, cache: Option<&AxisCache>) -> Outcomes {
+fn simulate_grid(study: &Study, grid: &Design, reuse: bool) -> Outcomes {
     let mut out = Outcomes::with_runs(study, grid.n_runs());
     let spec_of = |r: usize| {
         grid.run(r - 1).map(|row| RunSpec {
@@ -77,12 +77,14 @@ fn simulate_grid(study: &Study, grid: &Design, cache: Option<&AxisCache>) -> Out
             settings: study.settings_at_levels(&row),
         })
     };
+    let runs = 1..grid.n_runs() + 1;
+    let cache = reuse.then(|| planned_cache(study, runs.clone(), spec_of, DEFAULT_REUSE_BUDGET));
     // The sink cannot fail.
     let _ = run_ordered_with(
         study,
-        1..grid.n_runs() + 1,
+        runs,
         spec_of,
-        cache,
+        cache.as_ref(),
         |rec| -> Result<(), ()> {
             out.push(study, &rec);
             Ok(())

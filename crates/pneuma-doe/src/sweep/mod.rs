@@ -10,11 +10,11 @@ mod result;
 use crate::analysis::{AnalysisError, SnType};
 use crate::design;
 use crate::outcome::{Outcomes, SimOutcome};
-use crate::runner::{run_ordered_lanes, run_ordered_with, RunRecord};
+use crate::runner::{planned_cache, run_ordered_lanes, run_ordered_with, RunRecord};
 use crate::store::{self, RunWriter, StoreError};
 use crate::study::Study;
 use crate::taguchi::{analyze_with, Analysis, AnalyzeOptions};
-use pneuma_core::simulate::{AxisCache, DEFAULT_REUSE_BUDGET};
+use pneuma_core::simulate::DEFAULT_REUSE_BUDGET;
 use std::path::{Path, PathBuf};
 
 pub use crate::outcome::TreatedRun;
@@ -156,7 +156,11 @@ pub fn sweep(
     let total = study.run_count();
     let mut finished = resumed_runs;
     progress(finished, total);
-    let cache = options.reuse.then(|| AxisCache::new(DEFAULT_REUSE_BUDGET));
+    let todo = resumed_runs + 1..total + 1;
+    let spec_of = |r| study.run_spec(r);
+    let cache = options
+        .reuse
+        .then(|| planned_cache(study, todo.clone(), spec_of, DEFAULT_REUSE_BUDGET));
     let sink = |rec: RunRecord| -> Result<(), StoreError> {
         writer.write(study, &rec)?;
         outcomes.push(study, &rec);
@@ -164,8 +168,6 @@ pub fn sweep(
         progress(finished, total);
         Ok(())
     };
-    let todo = resumed_runs + 1..total + 1;
-    let spec_of = |r| study.run_spec(r);
     if options.lanes {
         let isa = pneuma_core::ode::Isa::preferred();
         run_ordered_lanes(study, todo, spec_of, cache.as_ref(), isa, sink)?;
@@ -173,7 +175,8 @@ pub fn sweep(
         run_ordered_with(study, todo, spec_of, cache.as_ref(), sink)?;
     }
     writer.sync()?;
-    finish_with_grid(study, outcomes, resumed_runs, grid.as_ref(), cache.as_ref())
+    drop(cache);
+    finish_with_grid(study, outcomes, resumed_runs, grid.as_ref(), options.reuse)
 }
 
 /// Reads back the complete runs of `runs_path` into `outcomes` (verified
@@ -225,8 +228,7 @@ pub fn finish(
     reuse: bool,
 ) -> Result<SweepResult, SweepError> {
     let grid = check_full.then(|| full_grid_design(study)).transpose()?;
-    let cache = (reuse && grid.is_some()).then(|| AxisCache::new(DEFAULT_REUSE_BUDGET));
-    finish_with_grid(study, outcomes, resumed_runs, grid.as_ref(), cache.as_ref())
+    finish_with_grid(study, outcomes, resumed_runs, grid.as_ref(), reuse)
 }
 
 fn finish_with_grid(
@@ -234,7 +236,7 @@ fn finish_with_grid(
     outcomes: Outcomes,
     resumed_runs: usize,
     grid: Option<&design::Design>,
-    cache: Option<&AxisCache>,
+    reuse: bool,
 ) -> Result<SweepResult, SweepError> {
     check_sn_domain(study, &outcomes, "the study's")?;
     let n = outcomes.runs();
@@ -242,7 +244,7 @@ fn finish_with_grid(
     let analysis = analyse(study, &outcomes).map_err(|e| explain_run_sn(study, &outcomes, e))?;
     let confirmation = analysis.as_ref().map(|a| confirmation::confirm(study, a));
     let full_check = match (&analysis, grid) {
-        (Some(a), Some(grid)) => Some(full_grid::full_grid(study, grid, a, tol, &outcomes, cache)?),
+        (Some(a), Some(grid)) => Some(full_grid::full_grid(study, grid, a, tol, &outcomes, reuse)?),
         _ => None,
     };
     Ok(SweepResult {
