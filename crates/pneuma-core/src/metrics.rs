@@ -363,12 +363,28 @@ impl<T> Kept<T> {
         self.steps.push(s);
     }
 
-    /// Every step, unless they were dropped, without spare capacity: a
-    /// sweep's axis cache keeps them, and the doubling growth left up to
-    /// half of the allocation unused.
-    fn into_steps(mut self) -> Option<Vec<T>> {
-        self.steps.shrink_to_fit();
+    /// Every step, unless they were dropped.
+    fn into_steps(self) -> Option<Vec<T>> {
         (!self.dropped).then_some(self.steps)
+    }
+
+    /// [`into_steps`](Self::into_steps) in an allocation of their exact
+    /// size, for steps a sweep's axis cache may keep: the doubling growth
+    /// leaves up to half of the buffer unused. A copy, not an in-place
+    /// shrink, which splits the buffer and left the freed tails between
+    /// live ones (the 6,561 grid without reuse peaked 1.5 MB higher); the
+    /// whole buffer freed serves the next tracker's growth.
+    fn into_exact_steps(self) -> Option<Vec<T>>
+    where
+        T: Clone,
+    {
+        self.into_steps().map(|steps| {
+            if steps.capacity() > steps.len() {
+                steps.as_slice().to_vec()
+            } else {
+                steps
+            }
+        })
     }
 }
 
@@ -737,7 +753,7 @@ impl<const M: usize> AxisTracker<M> {
                 peak_p1: p1.1,
                 peak_p2: p2.1,
             },
-            positions: self.positions.into_steps(),
+            positions: self.positions.into_exact_steps(),
         })
     }
 }
