@@ -8,11 +8,11 @@
 
 use crate::columns::Columns;
 use crate::outcome::Outcomes;
-use crate::runner::{run_ordered_lanes, RunRecord, SimRecord};
+use crate::runner::{planned_cache, run_ordered_lanes, RunRecord, SimRecord};
 use crate::study::Study;
 use pneuma_core::model::uncoupled_axes;
 use pneuma_core::ode::Isa;
-use pneuma_core::simulate::{AxisCache, AxisJob, DEFAULT_REUSE_BUDGET};
+use pneuma_core::simulate::{AxisJob, DEFAULT_REUSE_BUDGET};
 use pneuma_core::{FailureKind, Status};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
@@ -55,7 +55,9 @@ pub enum ChunkError {
 /// ([`run_ordered_lanes`]: batches of consecutive entries of `runs` on the
 /// SIMD lanes of [`Isa::preferred`]), so a chunk of consecutive runs is
 /// batched as a local sweep batches them. With `reuse`, identical axis
-/// runs are shared through a process-wide [`AxisCache`]. Either way the
+/// runs of the chunk are shared through an [`AxisCache`](pneuma_core::simulate::AxisCache) of its own, told
+/// the chunk's order ([`planned_cache`]): a chunk does as much work
+/// whatever ran in its process before, as a local sweep does. Either way the
 /// records are those of a local sweep, bit for bit.
 pub fn for_each_in_subset(
     study: &Study,
@@ -67,13 +69,15 @@ pub fn for_each_in_subset(
     if let Some(&r) = runs.iter().find(|&&r| r == 0 || r > n) {
         return Err(ChunkError::RunOutOfRange { run: r, runs: n });
     }
-    let cache = reuse.then(process_cache);
     // The lanes number the jobs 0..len; each job's spec names its run.
+    let spec_of = |i: usize| study.run_spec(runs[i]);
+    let cache =
+        reuse.then(|| planned_cache(study, 0..runs.len(), spec_of, DEFAULT_REUSE_BUDGET));
     let done: Result<(), std::convert::Infallible> = run_ordered_lanes(
         study,
         0..runs.len(),
-        |i| study.run_spec(runs[i]),
-        cache,
+        spec_of,
+        cache.as_ref(),
         Isa::preferred(),
         |rec| {
             sink(rec);
@@ -93,15 +97,6 @@ pub fn run_subset(
     let mut records = Vec::with_capacity(runs.len());
     for_each_in_subset(study, runs, reuse, |rec| records.push(rec))?;
     Ok(records)
-}
-
-/// One axis cache for every chunk this process runs, so that the chunks
-/// of one study given to a worker share its axis runs (bounded memory;
-/// a cached run gives the same bits as a new one, so what a chunk
-/// returns does not depend on what ran before it).
-fn process_cache() -> &'static AxisCache {
-    static CACHE: std::sync::OnceLock<AxisCache> = std::sync::OnceLock::new();
-    CACHE.get_or_init(|| AxisCache::new(DEFAULT_REUSE_BUDGET))
 }
 
 /// Every run of the study, in run order, in the current rayon pool.
