@@ -12,36 +12,37 @@ use crate::params::{Cylinder, EndStops, Gas};
 /// Everything about one axis that does not change during a run.
 ///
 /// Built by [`AxisModel::new`], which also derives the constants the rates
-/// use (reciprocals, C rho0 products): the public fields are read-only
-/// after that. The derived constants are not serialised, so the
+/// use (reciprocals, C rho0 products). The fields are private so that
+/// nothing can change a parameter after that and leave the derived
+/// constants stale; the accessors read them. The derived constants are not serialised, so the
 /// serialisation (the sweep's reuse key) is the parameters alone; they are
 /// a function of them, so equal parameters mean equal rates.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct AxisModel {
     /// The cylinder, valve, friction and gain of the axis (SI).
-    pub cyl: Cylinder,
+    cyl: Cylinder,
     /// Position reference of the P loop (m).
-    pub reference: f64,
+    reference: f64,
     /// Atmospheric pressure (Pa absolute).
-    pub p_atm: f64,
+    p_atm: f64,
     /// Polytropic exponent kappa (-).
-    pub kappa: f64,
+    kappa: f64,
     /// R T0: gas constant times temperature (J/kg).
-    pub r_t0: f64,
+    r_t0: f64,
     /// Reference density of the valve flow law (kg/m³).
-    pub rho0: f64,
+    rho0: f64,
     /// End-stop contact stiffness (N/m).
-    pub stop_stiffness: f64,
+    stop_stiffness: f64,
     /// End-stop contact damping (N s/m).
-    pub stop_damping: f64,
+    stop_damping: f64,
     /// End stops push only (a contact force that would pull is cut).
-    pub stop_push_only: bool,
+    stop_push_only: bool,
     /// Atmospheric force -(A1 - A2) P_atm on the rod annulus.
-    pub rod_atmosphere: bool,
+    rod_atmosphere: bool,
     /// Seal friction opposes motion (R5c strict).
-    pub seal_opposes_motion: bool,
+    seal_opposes_motion: bool,
     /// Spool state present (R3 first-order lag).
-    pub lag: bool,
+    lag: bool,
     /// What the rates need, derived from the fields above.
     #[serde(skip)]
     derived: Derived,
@@ -103,6 +104,21 @@ pub struct AxisRates {
 }
 
 impl AxisModel {
+    /// The cylinder, valve, friction and gain of the axis (SI).
+    pub fn cyl(&self) -> &Cylinder {
+        &self.cyl
+    }
+
+    /// Atmospheric pressure (Pa absolute).
+    pub fn p_atm(&self) -> f64 {
+        self.p_atm
+    }
+
+    /// Whether the axis has the spool state (R3 first-order lag).
+    pub fn lag(&self) -> bool {
+        self.lag
+    }
+
     /// The axis of cylinder `cyl` following position `reference` (m), with
     /// the gas, end stops and the two force options of the profile.
     pub fn new(

@@ -50,13 +50,14 @@ const LOCAL: [usize; 5] = [
 ];
 
 /// One uncoupled axis: its [`AxisModel`] and the constant mass its force
-/// accelerates (kg). `M` is 6 exactly when the axis has spool lag.
+/// accelerates (kg). `M` is 6 exactly when the axis has spool lag. The
+/// fields are private, as the reciprocal of the mass is derived from them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AxisSystem<const M: usize> {
     /// The axis's cylinder, valve, loop and friction.
-    pub axis: AxisModel,
+    axis: AxisModel,
     /// Moving mass (kg): M_L + m_a + M_b + m_b for A, M_L + m_b for B.
-    pub mass: f64,
+    mass: f64,
     /// 1 / mass (1/kg).
     inv_mass: f64,
 }
@@ -66,7 +67,7 @@ impl<const M: usize> AxisSystem<M> {
     pub fn new(axis: AxisModel, mass: f64) -> Self {
         assert_eq!(
             M,
-            if axis.lag { AXIS_LAG } else { AXIS_STATIC },
+            if axis.lag() { AXIS_LAG } else { AXIS_STATIC },
             "an axis has 5 states, 6 with spool lag"
         );
         AxisSystem {
@@ -80,8 +81,8 @@ impl<const M: usize> AxisSystem<M> {
     /// drawn, spool closed.
     pub fn initial_state(&self) -> SVector<f64, M> {
         let mut y = SVector::zeros();
-        y[axis_idx::P1] = self.axis.p_atm;
-        y[axis_idx::P2] = self.axis.p_atm;
+        y[axis_idx::P1] = self.axis.p_atm();
+        y[axis_idx::P2] = self.axis.p_atm();
         y
     }
 
@@ -154,7 +155,7 @@ impl<const M: usize> OdeSystem<M> for AxisSystem<M> {
 
     /// Volumes and pressures must stay positive.
     fn in_domain(&self, y: &SVector<f64, M>) -> bool {
-        let c = &self.axis.cyl;
+        let c = self.axis.cyl();
         let x = y[axis_idx::X];
         x > -c.dead_length
             && x < c.stroke + c.dead_length

@@ -137,7 +137,7 @@ impl<const N: usize> PneumaticModel<N> {
     pub fn initial_state(&self) -> SVector<f64, N> {
         let mut y = SVector::zeros();
         for i in [idx::P_A1, idx::P_A2, idx::P_B1, idx::P_B2] {
-            y[i] = self.a.p_atm;
+            y[i] = self.a.p_atm();
         }
         y
     }
@@ -301,7 +301,7 @@ impl<const N: usize> OdeSystem<N> for PneumaticModel<N> {
     /// stops with a reason rather than producing NaN).
     fn in_domain(&self, y: &SVector<f64, N>) -> bool {
         let ok = |ax: &AxisModel, x: f64, p1: f64, p2: f64| {
-            let c = &ax.cyl;
+            let c = ax.cyl();
             x > -c.dead_length && x < c.stroke + c.dead_length && p1 > 0.0 && p2 > 0.0
         };
         ok(&self.a, y[idx::X_A], y[idx::P_A1], y[idx::P_A2])

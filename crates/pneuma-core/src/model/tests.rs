@@ -150,7 +150,7 @@ fn ten_state_model_refuses_a_spool_lag() {
         );
         assert!(e.to_string().contains("12-state"), "{e}");
         // The 12-state model takes it.
-        assert!(PneumaticModel::<N_LAG>::new(&p).unwrap().a.lag == lagged);
+        assert!(PneumaticModel::<N_LAG>::new(&p).unwrap().a.lag() == lagged);
     }
 }
 
@@ -191,7 +191,7 @@ fn check_axes_are_the_joint_model<const N: usize>(p: &Params, seed: u64) {
     };
     let cols = [
         layout(
-            a.lag,
+            a.lag(),
             [
                 idx::X_A,
                 idx::V_A,
@@ -202,7 +202,7 @@ fn check_axes_are_the_joint_model<const N: usize>(p: &Params, seed: u64) {
             ],
         ),
         layout(
-            b.lag,
+            b.lag(),
             [
                 idx::X_B,
                 idx::V_B,
@@ -217,7 +217,7 @@ fn check_axes_are_the_joint_model<const N: usize>(p: &Params, seed: u64) {
         let y = random_state::<N>(&mut rng, p);
         let (f, j) = joint.rhs_and_jacobian(0.0, &y);
         for (axis, mass, cols, other) in [(&a, ma, cols[0], cols[1]), (&b, mb, cols[1], cols[0])] {
-            let m = if axis.lag { AXIS_LAG } else { AXIS_STATIC };
+            let m = if axis.lag() { AXIS_LAG } else { AXIS_STATIC };
             let pick = |ys: &mut [f64]| {
                 for k in 0..m {
                     ys[k] = y[cols[k]];
@@ -234,7 +234,7 @@ fn check_axes_are_the_joint_model<const N: usize>(p: &Params, seed: u64) {
                     }
                 }
             };
-            if axis.lag {
+            if axis.lag() {
                 let s = AxisSystem::<AXIS_LAG>::new(axis.clone(), mass);
                 let mut ys = SVector::<f64, AXIS_LAG>::zeros();
                 pick(ys.as_mut_slice());

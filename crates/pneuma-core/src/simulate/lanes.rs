@@ -139,7 +139,7 @@ impl AxisTable {
         let mut out: Vec<Option<AxisResult>> = vec![None; self.jobs.len()];
         let mut groups: Vec<((bool, Method), Vec<usize>)> = Vec::new();
         for (i, job) in self.jobs.iter().enumerate() {
-            let key = (job.axis.lag, job.method);
+            let key = (job.axis.lag(), job.method);
             match groups.iter_mut().find(|(k, _)| *k == key) {
                 Some((_, members)) => members.push(i),
                 None => groups.push((key, vec![i])),

@@ -231,7 +231,7 @@ pub(super) fn run_axis(
     clock: Clock,
     cap: usize,
 ) -> Result<(AxisOutcome, Option<AxisSamples>), SimulationError> {
-    if job.axis.lag {
+    if job.axis.lag() {
         let system = AxisSystem::<AXIS_LAG>::new(job.axis.clone(), job.mass);
         integrate_axis(job, &system, name, times, clock, cap)
     } else {
@@ -314,7 +314,7 @@ fn with_x_steps<R>(
         let y0 = system.initial_state();
         AnySolver::new(job.method, system, 0.0, y0, job.t_end, &job.options::<M>())
     }
-    if job.axis.lag {
+    if job.axis.lag() {
         let system = AxisSystem::<AXIS_LAG>::new(job.axis.clone(), job.mass);
         f(&mut solver(job, &system).map_err(err)?)
     } else {
