@@ -231,8 +231,8 @@ pub(crate) fn sweep(
     let full = check_full || s.file.study.check_full;
     let (table, result) = in_pool(py, threads, || {
         let runs = 1..s.run_count() + 1;
-        let cache = reuse
-            .then(|| planned_cache(&s, runs.clone(), |r| s.run_spec(r), DEFAULT_REUSE_BUDGET));
+        let cache =
+            reuse.then(|| planned_cache(&s, runs.clone(), |r| s.run_spec(r), DEFAULT_REUSE_BUDGET));
         let mut gathered = Gather::new(&s);
         run_ordered_lanes(
             &s,

@@ -71,8 +71,7 @@ pub fn for_each_in_subset(
     }
     // The lanes number the jobs 0..len; each job's spec names its run.
     let spec_of = |i: usize| study.run_spec(runs[i]);
-    let cache =
-        reuse.then(|| planned_cache(study, 0..runs.len(), spec_of, DEFAULT_REUSE_BUDGET));
+    let cache = reuse.then(|| planned_cache(study, 0..runs.len(), spec_of, DEFAULT_REUSE_BUDGET));
     let done: Result<(), std::convert::Infallible> = run_ordered_lanes(
         study,
         0..runs.len(),
