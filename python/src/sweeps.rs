@@ -5,11 +5,9 @@ use crate::errors::{Error, Result};
 use crate::studies::Study;
 use numpy::IntoPyArray;
 use pneuma_core::metric_info;
-use pneuma_core::ode::Isa;
-use pneuma_core::simulate::DEFAULT_REUSE_BUDGET;
 use pneuma_doe::chunks::{self, Gather};
 use pneuma_doe::columns::{Column, Columns};
-use pneuma_doe::runner::{planned_cache, run_ordered_lanes};
+use pneuma_doe::runner::{run_ordered_as_sweep, SweepWay};
 use pneuma_doe::store::Cell;
 use pneuma_doe::study::Study as CoreStudy;
 use pneuma_doe::sweep::{finish, SweepResult};
@@ -230,16 +228,13 @@ pub(crate) fn sweep(
     let s = study.inner.clone();
     let full = check_full || s.file.study.check_full;
     let (table, result) = in_pool(py, threads, || {
-        let runs = 1..s.run_count() + 1;
-        let cache =
-            reuse.then(|| planned_cache(&s, runs.clone(), |r| s.run_spec(r), DEFAULT_REUSE_BUDGET));
         let mut gathered = Gather::new(&s);
-        run_ordered_lanes(
+        let way = SweepWay { reuse, lanes: true };
+        run_ordered_as_sweep(
             &s,
-            runs,
+            1..s.run_count() + 1,
             |r| s.run_spec(r),
-            cache.as_ref(),
-            Isa::preferred(),
+            way,
             |rec| gathered.push(&rec),
         )?;
         finish_gathered(&s, gathered, full, reuse)

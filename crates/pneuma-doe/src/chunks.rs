@@ -8,11 +8,9 @@
 
 use crate::columns::Columns;
 use crate::outcome::Outcomes;
-use crate::runner::{planned_cache, run_ordered_lanes, RunRecord, SimRecord};
+use crate::runner::{run_ordered_as_sweep, RunRecord, SimRecord, SweepWay};
 use crate::study::Study;
-use pneuma_core::model::uncoupled_axes;
-use pneuma_core::ode::Isa;
-use pneuma_core::simulate::{AxisJob, DEFAULT_REUSE_BUDGET};
+use pneuma_core::simulate::lookup_hashes;
 use pneuma_core::{FailureKind, Status};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
@@ -52,13 +50,12 @@ pub enum ChunkError {
 /// the current rayon pool (so `pool.install` chooses the threads) and calls
 /// `sink` with their records in the order given, each as soon as it and
 /// those before it are done. They go the local sweep's way
-/// ([`run_ordered_lanes`]: batches of consecutive entries of `runs` on the
-/// SIMD lanes of [`Isa::preferred`]), so a chunk of consecutive runs is
-/// batched as a local sweep batches them. With `reuse`, identical axis
-/// runs of the chunk are shared through an [`AxisCache`](pneuma_core::simulate::AxisCache) of its own, told
-/// the chunk's order ([`planned_cache`]): a chunk does as much work
-/// whatever ran in its process before, as a local sweep does. Either way the
-/// records are those of a local sweep, bit for bit.
+/// ([`run_ordered_as_sweep`], on the lanes: batches of consecutive entries
+/// of `runs`), so a chunk of consecutive runs is batched as a local sweep
+/// batches them. With `reuse`, identical axis runs of the chunk are shared
+/// through a cache of its own, planned for the chunk: a chunk does as much
+/// work whatever ran in its process before, as a local sweep does. Either
+/// way the records are those of a local sweep, bit for bit.
 pub fn for_each_in_subset(
     study: &Study,
     runs: &[usize],
@@ -71,18 +68,12 @@ pub fn for_each_in_subset(
     }
     // The lanes number the jobs 0..len; each job's spec names its run.
     let spec_of = |i: usize| study.run_spec(runs[i]);
-    let cache = reuse.then(|| planned_cache(study, 0..runs.len(), spec_of, DEFAULT_REUSE_BUDGET));
-    let done: Result<(), std::convert::Infallible> = run_ordered_lanes(
-        study,
-        0..runs.len(),
-        spec_of,
-        cache.as_ref(),
-        Isa::preferred(),
-        |rec| {
+    let way = SweepWay { reuse, lanes: true };
+    let done: Result<(), std::convert::Infallible> =
+        run_ordered_as_sweep(study, 0..runs.len(), spec_of, way, |rec| {
             sink(rec);
             Ok(())
-        },
-    );
+        });
     let Ok(()) = done;
     Ok(())
 }
@@ -135,10 +126,11 @@ pub fn plan(study: &Study, parts: usize) -> Vec<Vec<usize>> {
         .collect()
 }
 
-/// The factors whose level changes both axes' integration ([`AxisJob`]):
-/// each level of each factor tried on run 1's levels (a few parameter
-/// sets, no simulation). Empty for a coupled profile (no axis reuse) or
-/// a design without levels.
+/// The factors whose level changes both axes' reuse keys
+/// ([`lookup_hashes`], the key a sweep's axis cache looks up): each level
+/// of each factor tried on run 1's levels (a few parameter sets, no
+/// simulation). Empty for a coupled profile (no axis reuse) or a design
+/// without levels.
 fn shared_factors(study: &Study) -> Vec<usize> {
     let Some(levels) = study
         .run_spec(1)
@@ -146,14 +138,11 @@ fn shared_factors(study: &Study) -> Vec<usize> {
     else {
         return Vec::new();
     };
-    let jobs = |levels: &[usize]| -> Option<[Vec<u8>; 2]> {
+    let jobs = |levels: &[usize]| -> Option<[u64; 2]> {
         let p = study
             .params_with(&study.settings_at_levels(levels), 0)
             .ok()?;
-        let axes = uncoupled_axes(&p)?;
-        Some(axes.map(|(axis, mass)| {
-            bincode::serialize(&AxisJob::new(&p, axis, mass)).unwrap_or_default()
-        }))
+        lookup_hashes(&p)
     };
     let Some(base) = jobs(&levels) else {
         return Vec::new();
@@ -361,24 +350,9 @@ mod tests {
     use super::*;
     use crate::store::rows;
 
-    const STUDY: &str = r#"
-[study]
-name = "tiny"
-design = "L4"
-t_end = 0.5
-[[factor]]
-name = "A"
-parameters = "cylinder_a.stroke"
-levels = [0.1, 0.2]
-[[factor]]
-name = "B"
-parameters = "cylinder_b.stroke"
-levels = [0.1, 0.2]
-"#;
-
     #[test]
     fn subsets_match_the_whole_sweep() {
-        let study = Study::from_toml(STUDY, std::path::Path::new(".")).unwrap();
+        let study = crate::test_studies::tiny_l4();
         let all = run_all(&study, true);
         assert_eq!(all.len(), 4);
         assert_eq!(run_all(&study, false), all);
@@ -402,7 +376,7 @@ levels = [0.1, 0.2]
 
     #[test]
     fn packed_chunks_gather_into_the_columns_of_the_records() {
-        let study = Study::from_toml(STUDY, std::path::Path::new(".")).unwrap();
+        let study = crate::test_studies::tiny_l4();
         let all = run_all(&study, false);
         let mut expected = Columns::new(&study);
         all.iter().for_each(|r| expected.push(&study, r));
@@ -507,12 +481,7 @@ levels = [0.1, 0.2]
             t: 0.1,
             limit: 1e-3,
         };
-        let mut ok = run_all(
-            &Study::from_toml(STUDY, std::path::Path::new(".")).unwrap(),
-            false,
-        )[0]
-        .sims[0]
-            .clone();
+        let mut ok = run_all(&crate::test_studies::tiny_l4(), false)[0].sims[0].clone();
         ok.metrics[0] = Some(-0.0);
         let mut not_settled = ok.clone();
         not_settled.status = Status::NotSettled;
@@ -540,7 +509,7 @@ levels = [0.1, 0.2]
     #[test]
     fn a_row_keeps_the_header_width_for_a_run_outside_the_design() {
         use crate::runner::SimRecord;
-        let study = Study::from_toml(STUDY, std::path::Path::new(".")).unwrap();
+        let study = crate::test_studies::tiny_l4();
         let rec = RunRecord {
             run: 99,
             sims: vec![SimRecord::failed(1, "no such run".into())],

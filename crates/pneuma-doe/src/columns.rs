@@ -139,24 +139,7 @@ mod tests {
 
     #[test]
     fn columns_hold_the_rows_of_store_and_turn_mixed_on_a_stray_kind() {
-        let study = Study::from_toml(
-            r#"
-[study]
-name = "tiny"
-design = "L4"
-t_end = 0.5
-[[factor]]
-name = "A"
-parameters = "cylinder_a.stroke"
-levels = [0.1, 0.2]
-[[factor]]
-name = "B"
-parameters = "cylinder_b.stroke"
-levels = [0.1, 0.2]
-"#,
-            std::path::Path::new("."),
-        )
-        .unwrap();
+        let study = crate::test_studies::tiny_l4();
         let records = crate::chunks::run_all(&study, true);
         let mut cols = Columns::new(&study);
         for r in &records {

@@ -66,6 +66,8 @@ pub mod store;
 pub mod study;
 pub mod sweep;
 pub mod taguchi;
+#[cfg(test)]
+mod test_studies;
 pub mod trajectories;
 
 pub use analysis::SnType;

@@ -9,7 +9,9 @@ use crate::study::{RunSpec, Study};
 use pneuma_core::config::ConfigError;
 use pneuma_core::metric_table::{metric_values, METRICS};
 use pneuma_core::ode::Isa;
-use pneuma_core::simulate::{lookup_hashes, simulate_many, simulate_reusing, AxisCache};
+use pneuma_core::simulate::{
+    lookup_hashes, simulate_many, simulate_reusing, AxisCache, DEFAULT_REUSE_BUDGET,
+};
 use pneuma_core::{simulate, Params, Run};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -168,6 +170,41 @@ pub fn planned_cache(
         })
         .collect();
     AxisCache::planned(budget, hashes.into_iter().flatten())
+}
+
+/// How a sweep runs its simulations: sharing identical axis runs, and on
+/// the SIMD lanes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SweepWay {
+    /// Identical axis runs are shared through a cache planned for the
+    /// runs (`pneuma sweep --no-reuse` turns it off).
+    pub reuse: bool,
+    /// Uncoupled Rosenbrock runs go on the lanes of [`Isa::preferred`]
+    /// (`--no-lanes` turns it off).
+    pub lanes: bool,
+}
+
+/// Runs `todo` and calls `sink` with each record in run order, the way
+/// every sweep does (the CLI's, Python's, a dask chunk's, the full-grid
+/// check): with `way.reuse` through a [`planned_cache`] of these runs of
+/// [`DEFAULT_REUSE_BUDGET`], which lives as long as the call; with
+/// `way.lanes` by [`run_ordered_lanes`], else by [`run_ordered_with`].
+/// The records are the same bits either way.
+pub fn run_ordered_as_sweep<E>(
+    study: &Study,
+    todo: std::ops::Range<usize>,
+    spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
+    way: SweepWay,
+    sink: impl FnMut(RunRecord) -> Result<(), E>,
+) -> Result<(), E> {
+    let cache = way
+        .reuse
+        .then(|| planned_cache(study, todo.clone(), &spec_of, DEFAULT_REUSE_BUDGET));
+    if way.lanes {
+        run_ordered_lanes(study, todo, spec_of, cache.as_ref(), Isa::preferred(), sink)
+    } else {
+        run_ordered_with(study, todo, spec_of, cache.as_ref(), sink)
+    }
 }
 
 /// Runs the 1-based runs `todo` of a study in parallel and calls `sink`

@@ -6,10 +6,9 @@ use super::{check_sn_domain, SweepError};
 use crate::analysis::sn_ratio;
 use crate::design::Design;
 use crate::outcome::{Outcomes, StatusKind};
-use crate::runner::{planned_cache, run_ordered_with};
+use crate::runner::{run_ordered_as_sweep, SweepWay};
 use crate::study::{RunSpec, Study};
 use crate::taguchi::Analysis;
-use pneuma_core::simulate::DEFAULT_REUSE_BUDGET;
 use serde::Serialize;
 
 /// The full grid of the factors' levels, and what it says about the array.
@@ -78,18 +77,16 @@ fn simulate_grid(study: &Study, grid: &Design, reuse: bool) -> Outcomes {
         })
     };
     let runs = 1..grid.n_runs() + 1;
-    let cache = reuse.then(|| planned_cache(study, runs.clone(), spec_of, DEFAULT_REUSE_BUDGET));
+    // The scalar path, as before (the lanes would give the same bits).
+    let way = SweepWay {
+        reuse,
+        lanes: false,
+    };
     // The sink cannot fail.
-    let _ = run_ordered_with(
-        study,
-        runs,
-        spec_of,
-        cache.as_ref(),
-        |rec| -> Result<(), ()> {
-            out.push(study, &rec);
-            Ok(())
-        },
-    );
+    let _ = run_ordered_as_sweep(study, runs, spec_of, way, |rec| -> Result<(), ()> {
+        out.push(study, &rec);
+        Ok(())
+    });
     out
 }
 

@@ -10,11 +10,10 @@ mod result;
 use crate::analysis::{AnalysisError, SnType};
 use crate::design;
 use crate::outcome::{Outcomes, SimOutcome};
-use crate::runner::{planned_cache, run_ordered_lanes, run_ordered_with, RunRecord};
+use crate::runner::{run_ordered_as_sweep, RunRecord, SweepWay};
 use crate::store::{self, RunWriter, StoreError};
 use crate::study::Study;
 use crate::taguchi::{analyze_with, Analysis, AnalyzeOptions};
-use pneuma_core::simulate::DEFAULT_REUSE_BUDGET;
 use std::path::{Path, PathBuf};
 
 pub use crate::outcome::TreatedRun;
@@ -158,9 +157,6 @@ pub fn sweep(
     progress(finished, total);
     let todo = resumed_runs + 1..total + 1;
     let spec_of = |r| study.run_spec(r);
-    let cache = options
-        .reuse
-        .then(|| planned_cache(study, todo.clone(), spec_of, DEFAULT_REUSE_BUDGET));
     let sink = |rec: RunRecord| -> Result<(), StoreError> {
         writer.write(study, &rec)?;
         outcomes.push(study, &rec);
@@ -168,14 +164,12 @@ pub fn sweep(
         progress(finished, total);
         Ok(())
     };
-    if options.lanes {
-        let isa = pneuma_core::ode::Isa::preferred();
-        run_ordered_lanes(study, todo, spec_of, cache.as_ref(), isa, sink)?;
-    } else {
-        run_ordered_with(study, todo, spec_of, cache.as_ref(), sink)?;
-    }
+    let way = SweepWay {
+        reuse: options.reuse,
+        lanes: options.lanes,
+    };
+    run_ordered_as_sweep(study, todo, spec_of, way, sink)?;
     writer.sync()?;
-    drop(cache);
     finish_with_grid(study, outcomes, resumed_runs, grid.as_ref(), options.reuse)
 }
 
