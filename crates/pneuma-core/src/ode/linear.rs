@@ -302,14 +302,20 @@ impl<const N: usize> StructuredLu<N> {
     /// the block (false on an exact zero pivot: W singular, as the LU
     /// reports it), then the quadrature's row by substitution,
     /// u_q = (r_q + Σ_k J_qk u_k) / d with u = W⁻¹ r folded into the row.
-    /// Built in place in `self.inv` (no copy of it per step).
+    ///
+    /// The loops have constant bounds and the row interchanges are
+    /// selections, so the compiler keeps both matrices in registers (a swap
+    /// through memory with a row chosen at run time made every later load
+    /// wait on a store). The columns of the block left of the pivot are
+    /// never read again and are not updated; every entry that is read gets
+    /// the operations of the lanes' `invert_lanes`, in the same order.
     // Index loops: the textbook form of the elimination.
     #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
     fn invert_leading(&mut self, jac: &SMatrix<f64, N, N>, d: f64) -> bool {
         let c = N - 1;
         let mut a = [[0.0; N]; N];
-        let inv = &mut self.inv;
-        *inv = [[0.0; N]; N];
+        let mut inv = [[0.0; N]; N];
         for r in 0..c {
             for k in 0..c {
                 let w = -jac[(r, k)];
@@ -317,40 +323,17 @@ impl<const N: usize> StructuredLu<N> {
             }
             inv[r][r] = 1.0;
         }
-        for k in 0..c {
-            let mut p = k;
-            let mut best = a[k][k].abs();
-            for r in k + 1..c {
-                let v = a[r][k].abs();
-                if v > best {
-                    best = v;
-                    p = r;
-                }
-            }
-            // Exact zero only: a NaN pivot goes on, and the non-finite
-            // step is reported as such by the driver.
-            if best == 0.0 {
-                self.direct = false;
-                return false;
-            }
-            a.swap(p, k);
-            inv.swap(p, k);
-            let scale = 1.0 / a[k][k];
-            for j in 0..c {
-                a[k][j] *= scale;
-                inv[k][j] *= scale;
-            }
-            let (pa, pi) = (a[k], inv[k]);
-            // No zero skipped: the lanes run the same operations branch-free.
-            for r in 0..c {
-                let m = a[r][k];
-                if r != k {
-                    for j in 0..c {
-                        a[r][j] -= m * pa[j];
-                        inv[r][j] -= m * pi[j];
-                    }
-                }
-            }
+        // One call per pivot, K known at compile time: every index is a
+        // constant once the calls are inlined.
+        let regular = gauss_jordan_step::<N, 0>(&mut a, &mut inv)
+            && (c < 2 || gauss_jordan_step::<N, 1>(&mut a, &mut inv))
+            && (c < 3 || gauss_jordan_step::<N, 2>(&mut a, &mut inv))
+            && (c < 4 || gauss_jordan_step::<N, 3>(&mut a, &mut inv))
+            && (c < 5 || gauss_jordan_step::<N, 4>(&mut a, &mut inv));
+        debug_assert!(c <= 5, "DIRECT_MAX is 5");
+        if !regular {
+            self.direct = false;
+            return false;
         }
         let inv_d = 1.0 / d;
         for j in 0..c {
@@ -361,6 +344,7 @@ impl<const N: usize> StructuredLu<N> {
             inv[c][j] = v * inv_d;
         }
         inv[c][c] = inv_d;
+        self.inv = inv;
         self.inv_d = inv_d;
         self.direct = true;
         true
@@ -530,6 +514,73 @@ impl<const N: usize> StructuredLu<N> {
             x[k] = v * self.inv_diag[k];
         }
     }
+}
+
+/// Pivot `K` of the Gauss-Jordan inversion of the leading block
+/// [0, N − 1) of `a` (see [`StructuredLu::invert_leading`]), applied to
+/// `a` and `inv`: the first row of largest |a_rK| (r ≥ K) interchanged
+/// with row K by selection, row K scaled by its pivot's reciprocal, the
+/// other rows eliminated. False on an exact zero pivot. Columns of `a`
+/// left of K are dead and not updated.
+// Index loops: the textbook form of the elimination.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn gauss_jordan_step<const N: usize, const K: usize>(
+    a: &mut [[f64; N]; N],
+    inv: &mut [[f64; N]; N],
+) -> bool {
+    let c = N - 1;
+    if K >= c {
+        return true;
+    }
+    let mut p = K;
+    let mut best = a[K][K].abs();
+    for r in K + 1..c {
+        let v = a[r][K].abs();
+        if v > best {
+            best = v;
+            p = r;
+        }
+    }
+    // Exact zero only: a NaN pivot goes on, and the non-finite step is
+    // reported as such by the driver.
+    if best == 0.0 {
+        return false;
+    }
+    for r in K + 1..c {
+        let swap = p == r;
+        for j in K..c {
+            let (x, y) = (a[K][j], a[r][j]);
+            a[K][j] = if swap { y } else { x };
+            a[r][j] = if swap { x } else { y };
+        }
+        for j in 0..c {
+            let (x, y) = (inv[K][j], inv[r][j]);
+            inv[K][j] = if swap { y } else { x };
+            inv[r][j] = if swap { x } else { y };
+        }
+    }
+    let scale = 1.0 / a[K][K];
+    for j in K + 1..c {
+        a[K][j] *= scale;
+    }
+    for j in 0..c {
+        inv[K][j] *= scale;
+    }
+    let (pa, pi) = (a[K], inv[K]);
+    // No zero skipped: the lanes run the same operations branch-free.
+    for r in 0..c {
+        if r != K {
+            let m = a[r][K];
+            for j in K + 1..c {
+                a[r][j] -= m * pa[j];
+            }
+            for j in 0..c {
+                inv[r][j] -= m * pi[j];
+            }
+        }
+    }
+    true
 }
 
 /// W⁻¹ r for the inverse of [`StructuredLu::invert_leading`]: the block's
