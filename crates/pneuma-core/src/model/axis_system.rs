@@ -136,6 +136,11 @@ impl<const M: usize> AxisSystem<M> {
 }
 
 impl<const M: usize> OdeSystem<M> for AxisSystem<M> {
+    /// Always inlined into the stages: called, it handed f back through
+    /// memory, stored a component at a time and loaded two at a time, and
+    /// a wide load of narrow stores waits for them to retire (about a
+    /// tenth of a step).
+    #[inline(always)]
     fn rhs(&self, _t: f64, y: &SVector<f64, M>) -> SVector<f64, M> {
         self.rhs_from(y, &self.axis.values(&Self::state(y)))
     }
