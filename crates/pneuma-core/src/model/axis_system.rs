@@ -149,6 +149,9 @@ impl<const M: usize> OdeSystem<M> for AxisSystem<M> {
         self.jacobian_from(&self.axis_rates(y))
     }
 
+    /// Always inlined too (once per step): the Jacobian came back through
+    /// memory the same way.
+    #[inline(always)]
     fn rhs_and_jacobian(
         &self,
         _t: f64,
