@@ -5,6 +5,7 @@
 //!
 //!     cargo build --release -p pneuma-bench --example metrics_cost
 //!     target/release/examples/metrics_cost
+//!     PROF=track perf stat -e task-clock target/release/examples/metrics_cost
 use pneuma_core::metrics::{metrics_of_axes, AxisTracker, Finished, MetricSpec};
 use pneuma_core::model::{axis_absolute_tolerances, uncoupled_axes, AxisSystem};
 use pneuma_core::ode::{integrate, DenseStep, Method, SolverOptions};
@@ -80,15 +81,21 @@ fn main() {
     };
     assert_eq!(merged(), simulate(&p).unwrap().metrics);
     println!("steps: A {}, B {}", steps_a.len(), steps_b.len());
-    if std::env::var("PROF").is_ok() {
-        // For `perf record`: the metrics' parts alone, many times.
+    if let Ok(part) = std::env::var("PROF") {
+        // For `perf record` or `perf stat -e task-clock` (CPU time, not wall
+        // time, on a shared machine): one part alone, 20,000 times.
         for _ in 0..20_000 {
-            let (ra, rb) = (track(black_box(&steps_a)), track(black_box(&steps_b)));
-            black_box(metrics_of_axes(&ra, &rb, &spec));
+            match part.as_str() {
+                "track" => drop(black_box(track(black_box(&steps_a)))),
+                "merge" => drop(black_box(merged())),
+                _ => {
+                    let (ra, rb) = (track(black_box(&steps_a)), track(black_box(&steps_b)));
+                    black_box(metrics_of_axes(&ra, &rb, &spec));
+                }
+            }
         }
         return;
     }
-
     let names = [
         "simulate",
         "integrate A+B",
@@ -104,12 +111,18 @@ fn main() {
                 black_box(simulate(black_box(&p)).unwrap());
             }),
             time(100, || {
-                integrate_axis(&sa, Box::new(|s| {
-                    black_box(s);
-                }));
-                integrate_axis(&sb, Box::new(|s| {
-                    black_box(s);
-                }));
+                integrate_axis(
+                    &sa,
+                    Box::new(|s| {
+                        black_box(s);
+                    }),
+                );
+                integrate_axis(
+                    &sb,
+                    Box::new(|s| {
+                        black_box(s);
+                    }),
+                );
             }),
             time(1000, || {
                 black_box(track(black_box(&steps_a)));

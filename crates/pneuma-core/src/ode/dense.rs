@@ -171,6 +171,20 @@ impl<const N: usize> DenseStep<N> {
         DenseStep::new(s0, s1, b, y1)
     }
 
+    /// Component `i` of `self.restricted(s0, s1).y0()` for any s1, without
+    /// the re-expansion: the value at s0 by Horner's rule, which is the
+    /// Taylor shift's first coefficient bit for bit (a_0 where the shift is
+    /// skipped, at θ(s0) = 0).
+    #[inline]
+    pub fn restricted_start(&self, i: usize, s0: f64) -> f64 {
+        let alpha = self.theta(s0);
+        let c = &self.coeffs;
+        if alpha == 0.0 {
+            return c[0][i];
+        }
+        (((c[4][i] * alpha + c[3][i]) * alpha + c[2][i]) * alpha + c[1][i]) * alpha + c[0][i]
+    }
+
     /// Monomial coefficients a_k in θ.
     #[inline]
     pub fn coefficients(&self) -> &[SVector<f64, N>; DENSE_TERMS] {

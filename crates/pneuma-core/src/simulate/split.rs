@@ -8,8 +8,7 @@
 
 use super::{Run, SimulationError, Trajectory};
 use crate::metrics::{
-    axis_position_of, merged_step, metrics_of_axes, AxisRecord, AxisTracker, Finished, MetricSpec,
-    Replay,
+    axis_position_of, metrics_of_axes, AxisRecord, AxisTracker, Finished, MetricSpec, Replay,
 };
 use crate::model::{
     axis_absolute_tolerances, axis_idx, AxisModel, AxisSystem, AXIS_LAG, AXIS_STATIC,
@@ -354,7 +353,7 @@ fn lockstep(
     loop {
         let end = sa.t1().min(sb.t1());
         if end > t {
-            replay.observe(&merged_step(t, end, &sa, &sb));
+            replay.observe_axes(t, end, &sa, &sb);
             t = end;
             clock.check(end)?;
         }
