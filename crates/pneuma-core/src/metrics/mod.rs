@@ -20,7 +20,7 @@ mod x_step;
 use range::RangeTracker;
 use signal::{bisect, sample_time, Signal, SAMPLES_PER_STEP};
 pub use x_step::merged_step;
-use x_step::{XStep, X_KEPT};
+use x_step::{LastEnd, XStep, X_KEPT};
 
 /// What the metrics are measured against.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -92,6 +92,7 @@ type PositionStep = DenseStep<2>;
 
 /// Where x first reaches `level` in step `x`, moving in direction `dir`
 /// (its start if it is there already); None if it stays short of it.
+#[inline]
 fn crossing_in_step(x: &mut XStep, level: f64, dir: f64) -> Option<f64> {
     if dir * (x.start - level) >= 0.0 {
         return Some(x.t0);
@@ -121,6 +122,7 @@ fn first_crossing(steps: &[PositionStep], level: f64, dir: f64) -> Option<f64> {
 
 /// The last time in step `x` at which |x - centre| leaves the band, if it
 /// is outside anywhere in the step.
+#[inline]
 fn exit_in_step(x: &mut XStep, centre: f64, band: f64) -> Option<f64> {
     if (x.end - centre).abs() - band > 0.0 {
         return Some(x.t1);
@@ -395,6 +397,7 @@ pub struct Replay {
     last_exit: Option<f64>,
     t10: Option<f64>,
     t90: Option<f64>,
+    last_ends: [LastEnd; 2],
 }
 
 impl Replay {
@@ -409,6 +412,7 @@ impl Replay {
             last_exit: None,
             t10: None,
             t90: None,
+            last_ends: Default::default(),
         }
     }
 
@@ -423,7 +427,8 @@ impl Replay {
     /// formed only when a test looks inside the interval.
     pub fn observe_axes(&mut self, s0: f64, s1: f64, sa: &DenseStep<1>, sb: &DenseStep<1>) {
         let mut slot = None;
-        self.observe_x(&mut XStep::of_axes(s0, s1, sa, sb, &mut slot));
+        let x = &mut XStep::of_axes(s0, s1, sa, sb, &mut slot, &mut self.last_ends);
+        self.observe_x(x);
     }
 
     fn observe_x(&mut self, x: &mut XStep) {

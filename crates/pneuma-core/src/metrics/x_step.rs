@@ -59,12 +59,37 @@ struct Part {
     whole: bool,
 }
 
+/// The last end value of one axis's part computed inside a step, by
+/// Horner's rule at a nonzero θ: the next interval of the same step starts
+/// there, and its start value (Horner's rule at the same θ) is the same
+/// bits, so it is not computed twice.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct LastEnd {
+    /// The step's (t0, t1), which tell the steps of one axis apart, and
+    /// the time of the value.
+    at: Option<(f64, f64, f64)>,
+    value: f64,
+}
+
 impl Part {
     #[inline]
-    fn of(s: &DenseStep<1>, s0: f64, s1: f64) -> Part {
+    fn of(s: &DenseStep<1>, s0: f64, s1: f64, last: &mut LastEnd) -> Part {
+        let start = match last.at {
+            Some(at) if at == (s.t0(), s.t1(), s0) => last.value,
+            _ => s.restricted_start(0, s0),
+        };
+        let end = if s1 == s.t1() {
+            s.y1()[0]
+        } else {
+            let theta = s.theta(s1);
+            let end = s.horner(0, theta);
+            last.at = (theta != 0.0).then_some((s.t0(), s.t1(), s1));
+            last.value = end;
+            end
+        };
         Part {
-            start: s.restricted_start(0, s0),
-            end: s.eval_component(0, s1),
+            start,
+            end,
             whole: s0 == s.t0() && s1 == s.t1(),
         }
     }
@@ -121,7 +146,8 @@ impl<'a> XStep<'a> {
     /// The interval [s0, s1] of the axes' steps `sa`, `sb` that cover it:
     /// the values [`merged_step`]'s step would give, forming it (into
     /// `slot`, which must be empty) only when a test needs its
-    /// coefficients.
+    /// coefficients. `last` carries each axis's [`LastEnd`] from the
+    /// interval before.
     #[inline]
     pub(super) fn of_axes(
         s0: f64,
@@ -129,8 +155,10 @@ impl<'a> XStep<'a> {
         sa: &'a DenseStep<1>,
         sb: &'a DenseStep<1>,
         slot: &'a mut Option<DenseStep<2>>,
+        last: &mut [LastEnd; 2],
     ) -> XStep<'a> {
-        let (pa, pb) = (Part::of(sa, s0, s1), Part::of(sb, s0, s1));
+        let pa = Part::of(sa, s0, s1, &mut last[0]);
+        let pb = Part::of(sb, s0, s1, &mut last[1]);
         let h = s1 - s0;
         let fast = match (pa.whole, pb.whole) {
             (true, false) => turn_when_one_dominates(h, sa, sb),
@@ -202,10 +230,11 @@ mod tests {
         for seed in 0..200u64 {
             let a = steps(1 + (seed as usize * 7) % 40, seed);
             let b = steps(1 + (seed as usize * 3) % 11, seed ^ 0xABCD);
+            let mut last = [LastEnd::default(); 2];
             for_each_common_interval(&a, &b, |s0, s1, sa, sb| {
                 let m = merged_step(s0, s1, sa, sb);
                 let mut slot = None;
-                let mut x = XStep::of_axes(s0, s1, sa, sb, &mut slot);
+                let mut x = XStep::of_axes(s0, s1, sa, sb, &mut slot, &mut last);
                 fast += usize::from(matches!(x.source, Source::Axes(_, _, None)));
                 all += 1;
                 let want = XStep::of_step(&m);

@@ -177,12 +177,16 @@ impl<const N: usize> DenseStep<N> {
     /// skipped, at θ(s0) = 0).
     #[inline]
     pub fn restricted_start(&self, i: usize, s0: f64) -> f64 {
-        let alpha = self.theta(s0);
-        let c = &self.coeffs;
-        if alpha == 0.0 {
-            return c[0][i];
+        // θ(t0) is 0 unless h is a NaN: no division needed there.
+        if s0 == self.t0 && !self.h.is_nan() {
+            return self.coeffs[0][i];
         }
-        (((c[4][i] * alpha + c[3][i]) * alpha + c[2][i]) * alpha + c[1][i]) * alpha + c[0][i]
+        let alpha = self.theta(s0);
+        if alpha == 0.0 {
+            self.coeffs[0][i]
+        } else {
+            self.horner(i, alpha)
+        }
     }
 
     /// Monomial coefficients a_k in θ.
@@ -191,13 +195,23 @@ impl<const N: usize> DenseStep<N> {
         &self.coeffs
     }
 
+    /// The normalised time θ = (t − t0)/h of `t` (0 on a zero-length step).
     #[inline]
-    fn theta(&self, t: f64) -> f64 {
+    pub fn theta(&self, t: f64) -> f64 {
         if self.h == 0.0 {
             0.0
         } else {
             (t - self.t0) / self.h
         }
+    }
+
+    /// Component `i` of the polynomial at normalised time `theta`, by
+    /// Horner's rule (what [`DenseStep::eval_component`] computes inside
+    /// the step).
+    #[inline]
+    pub fn horner(&self, i: usize, theta: f64) -> f64 {
+        let c = &self.coeffs;
+        (((c[4][i] * theta + c[3][i]) * theta + c[2][i]) * theta + c[1][i]) * theta + c[0][i]
     }
 
     /// The interpolated state at time `t`.
@@ -221,9 +235,7 @@ impl<const N: usize> DenseStep<N> {
         if t == self.t1 {
             return self.y1[i];
         }
-        let s = self.theta(t);
-        let c = &self.coeffs;
-        (((c[4][i] * s + c[3][i]) * s + c[2][i]) * s + c[1][i]) * s + c[0][i]
+        self.horner(i, self.theta(t))
     }
 
     /// Time derivative dy/dt of the interpolant at `t` (units of y per unit
