@@ -83,11 +83,17 @@ fn main() {
     println!("steps: A {}, B {}", steps_a.len(), steps_b.len());
     if let Ok(part) = std::env::var("PROF") {
         // For `perf record` or `perf stat -e task-clock` (CPU time, not wall
-        // time, on a shared machine): one part alone, 20,000 times.
-        for _ in 0..20_000 {
+        // time, on a shared machine): one part alone, $REPS times (20,000).
+        let reps = std::env::var("REPS").map_or(20_000, |r| r.parse().expect("REPS"));
+        for _ in 0..reps {
             match part.as_str() {
                 "track" => drop(black_box(track(black_box(&steps_a)))),
                 "merge" => drop(black_box(merged())),
+                "simulate" => drop(black_box(simulate(black_box(&p)))),
+                "integrate" => {
+                    integrate_axis(&sa, Box::new(|s| _ = black_box(s)));
+                    integrate_axis(&sb, Box::new(|s| _ = black_box(s)));
+                }
                 _ => {
                     let (ra, rb) = (track(black_box(&steps_a)), track(black_box(&steps_b)));
                     black_box(metrics_of_axes(&ra, &rb, &spec));
@@ -141,6 +147,15 @@ fn main() {
             v.push(x);
         }
     }
+    let outside: Vec<f64> = results[0]
+        .iter()
+        .zip(&results[1])
+        .map(|(s, i)| s - i)
+        .collect();
+    println!(
+        "simulate - integrate: {:6.2} µs (median of 25 rounds' differences)",
+        median(outside)
+    );
     for (n, v) in names.iter().zip(results) {
         println!("{n:>14}: {:8.2} µs (median of 25)", median(v));
     }

@@ -172,6 +172,9 @@ const TRACKED: [Signal; 7] = [
 /// memory then does not grow with the step count.
 pub const POSITION_CAP: usize = 1 << 16;
 
+/// Steps a [`Kept`] makes room for at its first step.
+const FIRST_CAPACITY: usize = 256;
+
 /// The steps kept so far, or none once more than `cap` arrived.
 #[derive(Debug, Clone)]
 struct Kept<T> {
@@ -197,6 +200,11 @@ impl<T> Kept<T> {
             self.dropped = true;
             self.steps = Vec::new();
             return;
+        }
+        if self.steps.capacity() == 0 {
+            // Past the smallest doublings at once: a default run's axis A
+            // takes ~500 steps, B ~50.
+            self.steps.reserve(FIRST_CAPACITY.min(self.cap));
         }
         self.steps.push(s);
     }
@@ -601,8 +609,23 @@ impl<const M: usize> AxisTracker<M> {
         self.positions.push(axis_position_of(s));
     }
 
-    /// The record of the steps seen; None when there was no step.
+    /// The record of the steps seen, its steps in an allocation of their
+    /// exact size (for a record a sweep's axis cache may keep); None when
+    /// there was no step.
     pub fn finish(self) -> Option<AxisRecord> {
+        self.finish_with(Kept::into_exact_steps)
+    }
+
+    /// [`AxisTracker::finish`] for a record used once and dropped: its
+    /// steps stay in the buffer they grew in (no copy).
+    pub fn finish_transient(self) -> Option<AxisRecord> {
+        self.finish_with(Kept::into_steps)
+    }
+
+    fn finish_with(
+        self,
+        steps: impl FnOnce(Kept<DenseStep<1>>) -> Option<Vec<DenseStep<1>>>,
+    ) -> Option<AxisRecord> {
         let x0 = self.x0?;
         let [x_range, p1, p2] = self.ranges.map(|r| r.range());
         Some(AxisRecord {
@@ -614,7 +637,7 @@ impl<const M: usize> AxisTracker<M> {
                 peak_p1: p1.1,
                 peak_p2: p2.1,
             },
-            positions: self.positions.into_exact_steps(),
+            positions: steps(self.positions),
         })
     }
 }

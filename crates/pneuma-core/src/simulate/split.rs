@@ -162,11 +162,12 @@ pub(super) fn run_split(
     let run = |job: &AxisJob, name| -> Result<(Arc<AxisOutcome>, Option<AxisSamples>), _> {
         match cache {
             Some(c) => c
-                .get_or_run(job, || run_axis(job, name, None, clock, cap).map(|r| r.0))
+                .get_or_run(job, || {
+                    run_axis(job, name, None, clock, cap, Keep::Cached).map(|r| r.0)
+                })
                 .map(|o| (o, None)),
-            None => {
-                run_axis(job, name, times.as_deref(), clock, cap).map(|(o, s)| (Arc::new(o), s))
-            }
+            None => run_axis(job, name, times.as_deref(), clock, cap, Keep::Once)
+                .map(|(o, s)| (Arc::new(o), s)),
         }
     };
     let (a, samples_a) = run(&jobs[0], 'A')?;
@@ -221,6 +222,14 @@ fn add_stats(a: &Stats, b: &Stats) -> Stats {
     }
 }
 
+/// Whether an axis's outcome goes to a sweep's cache (its steps then in an
+/// allocation of their exact size) or serves one run.
+#[derive(Clone, Copy, PartialEq)]
+pub(super) enum Keep {
+    Cached,
+    Once,
+}
+
 /// Integrates one axis from its job alone, with the state size its spool
 /// needs, keeping x_c of at most `cap` steps.
 pub(super) fn run_axis(
@@ -229,13 +238,14 @@ pub(super) fn run_axis(
     times: Option<&[f64]>,
     clock: Clock,
     cap: usize,
+    keep: Keep,
 ) -> Result<(AxisOutcome, Option<AxisSamples>), SimulationError> {
     if job.axis.lag() {
         let system = AxisSystem::<AXIS_LAG>::new(job.axis.clone(), job.mass);
-        integrate_axis(job, &system, name, times, clock, cap)
+        integrate_axis(job, &system, name, times, clock, cap, keep)
     } else {
         let system = AxisSystem::<AXIS_STATIC>::new(job.axis.clone(), job.mass);
-        integrate_axis(job, &system, name, times, clock, cap)
+        integrate_axis(job, &system, name, times, clock, cap, keep)
     }
 }
 
@@ -246,6 +256,7 @@ fn integrate_axis<const M: usize>(
     times: Option<&[f64]>,
     clock: Clock,
     cap: usize,
+    keep: Keep,
 ) -> Result<(AxisOutcome, Option<AxisSamples>), SimulationError>
 where
     Const<M>: DimMin<Const<M>, Output = Const<M>>,
@@ -275,7 +286,11 @@ where
     )
     .map_err(|err| SimulationError::AxisSolver { axis: name, err })?;
     out_of_time?;
-    let record = tracker.finish().ok_or(SolverError::InvalidInput {
+    let record = match keep {
+        Keep::Cached => tracker.finish(),
+        Keep::Once => tracker.finish_transient(),
+    };
+    let record = record.ok_or(SolverError::InvalidInput {
         reason: "the integration produced no step".into(),
     })?;
     let samples = sampler.map(|s| s.finish(system));
