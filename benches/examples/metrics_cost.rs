@@ -140,7 +140,7 @@ fn main() {
                 black_box(merged());
             }),
             time(1000, || {
-                black_box(black_box(&p).validate().unwrap());
+                black_box(&p).validate().unwrap();
             }),
         ];
         for (v, x) in results.iter_mut().zip(r) {

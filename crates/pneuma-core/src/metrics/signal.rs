@@ -35,7 +35,7 @@ pub(super) fn slope_numerators<const N: usize>(c: &[SVector<f64, N>; 5], i: usiz
 
 /// Smallest step (s) on which the division-free turn tests decide: below
 /// it their thresholds could leave the normal range.
-const FAST_MIN_H: f64 = 1e-30;
+pub(super) const FAST_MIN_H: f64 = 1e-30;
 
 /// Whether `n / h` is, for every step h >= [`FAST_MIN_H`], nonzero, finite
 /// and so large that a product of two such quotients (or of halves of
@@ -115,7 +115,7 @@ impl Signal {
         c: &[SVector<f64, N>; 5],
         h: f64,
     ) -> Option<bool> {
-        if !(h >= FAST_MIN_H) {
+        if h.is_nan() || h < FAST_MIN_H {
             return None;
         }
         let (start, end) = match self {

@@ -8,7 +8,7 @@
 //! end values and turn test are computed here from the axes' own steps,
 //! the same bits as on the re-expanded polynomial, without forming it.
 
-use super::signal::{clear_quotient, slope_numerators, Signal};
+use super::signal::{clear_quotient, slope_numerators, Signal, FAST_MIN_H};
 use crate::ode::DenseStep;
 use nalgebra::SVector;
 
@@ -118,7 +118,7 @@ fn slope_bound_times_h(s: &DenseStep<1>) -> f64 {
 /// None when that is not certain (the step is then merged and tested).
 #[inline]
 fn turn_when_one_dominates(h: f64, whole: &DenseStep<1>, part: &DenseStep<1>) -> Option<bool> {
-    if !(h >= 1e-30) {
+    if h.is_nan() || h < FAST_MIN_H {
         return None;
     }
     let (n0, n1) = slope_numerators(whole.coefficients(), 0);
