@@ -13,11 +13,14 @@ use crate::params::BandCentre;
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
-/// Sub-intervals per step scanned for band crossings and extrema. The
-/// interpolant is a polynomial of degree <= 4 in each step, so it has at
-/// most 4 crossings of a level; 16 samples separate them in practice, and
-/// every bracketed crossing is then located by bisection to round-off.
-const SAMPLES_PER_STEP: usize = 16;
+mod range;
+mod signal;
+mod x_step;
+
+use range::RangeTracker;
+use signal::{bisect, sample_time, Signal, SAMPLES_PER_STEP};
+pub use x_step::merged_step;
+use x_step::{LastEnd, XStep, X_KEPT};
 
 /// What the metrics are measured against.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -81,101 +84,24 @@ pub struct Metrics {
     pub air_kg_b: f64,
 }
 
-/// A scalar signal of the state: the sum of some components (x = x_a + x_b,
-/// or one component).
-#[derive(Debug, Clone, Copy)]
-struct Signal<'a>(&'a [usize]);
-
-impl Signal<'_> {
-    #[inline]
-    fn at<const N: usize>(self, s: &DenseStep<N>, t: f64) -> f64 {
-        self.0.iter().map(|&i| s.eval_component(i, t)).sum()
-    }
-    #[inline]
-    fn start<const N: usize>(self, s: &DenseStep<N>) -> f64 {
-        self.0.iter().map(|&i| s.y0()[i]).sum()
-    }
-    #[inline]
-    fn end<const N: usize>(self, s: &DenseStep<N>) -> f64 {
-        self.0.iter().map(|&i| s.y1()[i]).sum()
-    }
-    /// Whether the signal may have an interior extremum in the step: its
-    /// slope changes sign (or vanishes) between the ends. Only such steps,
-    /// and steps whose ends straddle a level, are scanned inside, so most
-    /// steps cost two slope evaluations instead of a full scan.
-    ///
-    /// The slopes at θ = 0 and θ = 1 are `DenseStep::derivative_component`'s
-    /// there, the same bits for finite coefficients, without its divisions
-    /// for θ:
-    /// a_1 / h and (((4 a_4 + 3 a_3) + 2 a_2) + a_1) / h (Horner's rule at
-    /// θ = 1; at θ = 0 it gives a_1 up to the sign of a zero, which the
-    /// product's test does not see).
-    #[inline]
-    fn may_turn<const N: usize>(self, s: &DenseStep<N>) -> bool {
-        let h = s.h();
-        if h == 0.0 {
-            return true; // both slopes are zero
-        }
-        let c = s.coefficients();
-        let start: f64 = self.0.iter().map(|&i| c[1][i] / h).sum();
-        let end: f64 = self
-            .0
-            .iter()
-            .map(|&i| (((4.0 * c[4][i] + 3.0 * c[3][i]) + 2.0 * c[2][i]) + c[1][i]) / h)
-            .sum();
-        start * end <= 0.0
-    }
-}
-
-const X: Signal<'static> = Signal(&[idx::X_A, idx::X_B]);
+/// x = x_a + x_b in the joint model's state.
+const X: Signal = Signal::Sum(idx::X_A, idx::X_B);
 
 /// The kept position components of a step: x_a, x_b in that order.
 type PositionStep = DenseStep<2>;
 
-/// x = x_a + x_b on a [`PositionStep`].
-const X_KEPT: Signal<'static> = Signal(&[0, 1]);
-
-/// Sample k of 0..=SAMPLES_PER_STEP in one step, both ends exact.
-#[inline]
-fn sample_time<const N: usize>(s: &DenseStep<N>, k: usize) -> f64 {
-    if k == SAMPLES_PER_STEP {
-        s.t1()
-    } else {
-        s.t0() + s.h() * k as f64 / SAMPLES_PER_STEP as f64
-    }
-}
-
-/// Bisection for a root of g on [a, b] with g(a), g(b) of opposite signs
-/// (or zero): to the last representable time.
-fn bisect(g: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
-    let mut ga = g(a);
-    for _ in 0..200 {
-        let m = 0.5 * (a + b);
-        if m <= a || m >= b {
-            break;
-        }
-        let gm = g(m);
-        if (gm <= 0.0) == (ga <= 0.0) {
-            a = m;
-            ga = gm;
-        } else {
-            b = m;
-        }
-    }
-    0.5 * (a + b)
-}
-
-/// Where x first reaches `level` in step `s`, moving in direction `dir`
+/// Where x first reaches `level` in step `x`, moving in direction `dir`
 /// (its start if it is there already); None if it stays short of it.
-fn crossing_in_step(s: &PositionStep, level: f64, dir: f64) -> Option<f64> {
-    let x = X_KEPT;
-    if dir * (x.start(s) - level) >= 0.0 {
-        return Some(s.t0());
+#[inline]
+fn crossing_in_step(x: &mut XStep, level: f64, dir: f64) -> Option<f64> {
+    if dir * (x.start - level) >= 0.0 {
+        return Some(x.t0);
     }
-    if dir * (x.end(s) - level) < 0.0 && !x.may_turn(s) {
+    if dir * (x.end - level) < 0.0 && !x.turns {
         return None; // monotone and short of the level throughout
     }
-    let g = |t: f64| dir * (x.at(s, t) - level);
+    let s = x.step();
+    let g = |t: f64| dir * (X_KEPT.at(s, t) - level);
     let mut prev = s.t0();
     for k in 1..=SAMPLES_PER_STEP {
         let t = sample_time(s, k);
@@ -189,22 +115,25 @@ fn crossing_in_step(s: &PositionStep, level: f64, dir: f64) -> Option<f64> {
 
 /// Earliest t with x(t) crossing `level` (moving from `y0` towards it).
 fn first_crossing(steps: &[PositionStep], level: f64, dir: f64) -> Option<f64> {
-    steps.iter().find_map(|s| crossing_in_step(s, level, dir))
+    steps
+        .iter()
+        .find_map(|s| crossing_in_step(&mut XStep::of_step(s), level, dir))
 }
 
-/// The last time in step `s` at which |x - centre| leaves the band, if it
+/// The last time in step `x` at which |x - centre| leaves the band, if it
 /// is outside anywhere in the step.
-fn exit_in_step(s: &PositionStep, centre: f64, band: f64) -> Option<f64> {
-    let x = X_KEPT;
-    if (x.end(s) - centre).abs() - band > 0.0 {
-        return Some(s.t1());
+#[inline]
+fn exit_in_step(x: &mut XStep, centre: f64, band: f64) -> Option<f64> {
+    if (x.end - centre).abs() - band > 0.0 {
+        return Some(x.t1);
     }
     // Inside at the end: it can have been outside earlier in this step
     // only if it starts outside or turns inside the step.
-    if (x.start(s) - centre).abs() - band <= 0.0 && !x.may_turn(s) {
+    if (x.start - centre).abs() - band <= 0.0 && !x.turns {
         return None;
     }
-    let outside = |t: f64| (x.at(s, t) - centre).abs() - band;
+    let s = x.step();
+    let outside = |t: f64| (X_KEPT.at(s, t) - centre).abs() - band;
     for k in (0..SAMPLES_PER_STEP).rev() {
         let t = sample_time(s, k);
         if outside(t) > 0.0 {
@@ -220,139 +149,19 @@ fn last_band_exit(steps: &[PositionStep], centre: f64, band: f64) -> f64 {
     steps
         .iter()
         .rev()
-        .find_map(|s| exit_in_step(s, centre, band))
+        .find_map(|s| exit_in_step(&mut XStep::of_step(s), centre, band))
         .unwrap_or_else(|| steps.first().map_or(0.0, |s| s.t0()))
 }
 
-/// The components of a step that a signal reads (at most two), as an
-/// interior extreme keeps them: a copy of a fifth of a whole axis step.
-type SignalStep = DenseStep<2>;
-
-impl Signal<'_> {
-    /// The signal's components of `s`, which [`Signal::kept`] evaluates
-    /// bit for bit as `self` evaluates `s` (the same coefficients, the same
-    /// order of the sum).
-    #[inline]
-    fn project<const N: usize>(self, s: &DenseStep<N>) -> SignalStep {
-        let c = self.0;
-        s.project([c[0], c[c.len() - 1]])
-    }
-
-    /// The signal on its [`Signal::project`]ion.
-    fn kept(self) -> Signal<'static> {
-        if self.0.len() == 1 {
-            Signal(&[0])
-        } else {
-            Signal(&[0, 1])
-        }
-    }
-}
-
-/// An extreme of a signal found so far: its value, and the signal's step
-/// and time of an interior sample (to be refined at the end), if it is one.
-#[derive(Debug, Clone, Copy)]
-struct Extreme {
-    value: f64,
-    interior: Option<(SignalStep, f64)>,
-}
-
-/// Smallest and largest value of a signal over the run, tracked step by
-/// step: step ends, a scan of the steps where it may turn, and, at the end,
-/// golden-section refinement of the best interior sample.
-#[derive(Debug, Clone, Copy)]
-struct RangeTracker<const N: usize> {
-    sig: Signal<'static>,
-    lo: Extreme,
-    hi: Extreme,
-}
-
-impl<const N: usize> RangeTracker<N> {
-    /// The range of `sig`, a signal of one or two components.
-    fn new(sig: Signal<'static>) -> Self {
-        assert!(
-            (1..=2).contains(&sig.0.len()),
-            "a tracked signal has one or two components"
-        );
-        RangeTracker {
-            sig,
-            lo: Extreme {
-                value: f64::INFINITY,
-                interior: None,
-            },
-            hi: Extreme {
-                value: f64::NEG_INFINITY,
-                interior: None,
-            },
-        }
-    }
-
-    fn observe(&mut self, s: &DenseStep<N>) {
-        let sig = self.sig;
-        // The new extremes of this step: value and interior sample time.
-        let (mut lo, mut hi) = (None::<(f64, Option<f64>)>, None::<(f64, Option<f64>)>);
-        let (mut lo_v, mut hi_v) = (self.lo.value, self.hi.value);
-        let mut see = |v: f64, t: Option<f64>| {
-            if v < lo_v {
-                lo_v = v;
-                lo = Some((v, t));
-            }
-            if v > hi_v {
-                hi_v = v;
-                hi = Some((v, t));
-            }
-        };
-        see(sig.start(s), None);
-        see(sig.end(s), None);
-        if sig.may_turn(s) {
-            for k in 1..SAMPLES_PER_STEP {
-                let t = sample_time(s, k);
-                see(sig.at(s, t), Some(t));
-            }
-        }
-        for (found, best) in [(lo, &mut self.lo), (hi, &mut self.hi)] {
-            if let Some((value, t)) = found {
-                *best = Extreme {
-                    value,
-                    interior: t.map(|t| (sig.project(s), t)),
-                };
-            }
-        }
-    }
-
-    /// (smallest, largest) over every step seen.
-    fn range(&self) -> (f64, f64) {
-        let sig = self.sig.kept();
-        let refine = |e: &Extreme, sign: f64| -> f64 {
-            let Some((s, t)) = &e.interior else {
-                return e.value;
-            };
-            let dt = s.h() / SAMPLES_PER_STEP as f64;
-            let f = |t: f64| sign * sig.at(s, t);
-            let (mut a, mut b) = ((t - dt).max(s.t0()), (t + dt).min(s.t1()));
-            let phi = 0.5 * (5f64.sqrt() - 1.0);
-            for _ in 0..60 {
-                let (c, d) = (b - phi * (b - a), a + phi * (b - a));
-                if f(c) > f(d) {
-                    b = d;
-                } else {
-                    a = c;
-                }
-            }
-            sign * (sign * e.value).max(f(0.5 * (a + b)))
-        };
-        (refine(&self.lo, -1.0), refine(&self.hi, 1.0))
-    }
-}
-
 /// Signals whose ranges the metrics need: x, x_a, x_b, then the pressures.
-const TRACKED: [Signal<'static>; 7] = [
+const TRACKED: [Signal; 7] = [
     X,
-    Signal(&[idx::X_A]),
-    Signal(&[idx::X_B]),
-    Signal(&[idx::P_A1]),
-    Signal(&[idx::P_A2]),
-    Signal(&[idx::P_B1]),
-    Signal(&[idx::P_B2]),
+    Signal::One(idx::X_A),
+    Signal::One(idx::X_B),
+    Signal::One(idx::P_A1),
+    Signal::One(idx::P_A2),
+    Signal::One(idx::P_B1),
+    Signal::One(idx::P_B2),
 ];
 
 /// Most accepted steps whose positions a run keeps for the settling and
@@ -362,6 +171,9 @@ const TRACKED: [Signal<'static>; 7] = [
 /// second pass over the same (deterministic) steps, once y_final is known:
 /// memory then does not grow with the step count.
 pub const POSITION_CAP: usize = 1 << 16;
+
+/// Steps a [`Kept`] makes room for at its first step.
+const FIRST_CAPACITY: usize = 256;
 
 /// The steps kept so far, or none once more than `cap` arrived.
 #[derive(Debug, Clone)]
@@ -388,6 +200,11 @@ impl<T> Kept<T> {
             self.dropped = true;
             self.steps = Vec::new();
             return;
+        }
+        if self.steps.capacity() == 0 {
+            // Past the smallest doublings at once: a default run's axis A
+            // takes ~500 steps, B ~50.
+            self.steps.reserve(FIRST_CAPACITY.min(self.cap));
         }
         self.steps.push(s);
     }
@@ -437,7 +254,14 @@ impl<const N: usize> MetricsTracker<N> {
     /// [`POSITION_CAP`]).
     pub fn with_position_cap(cap: usize) -> Self {
         MetricsTracker {
-            ranges: TRACKED.map(RangeTracker::new),
+            ranges: [0, 1, 2, 3, 4, 5, 6].map(|k| {
+                // Only the peaks of the pressures are asked for.
+                if k < 3 {
+                    RangeTracker::new(TRACKED[k])
+                } else {
+                    RangeTracker::highest(TRACKED[k])
+                }
+            }),
             positions: Kept::new(cap),
             y_start: None,
             y_end: SVector::zeros(),
@@ -581,6 +405,7 @@ pub struct Replay {
     last_exit: Option<f64>,
     t10: Option<f64>,
     t90: Option<f64>,
+    last_ends: [LastEnd; 2],
 }
 
 impl Replay {
@@ -595,25 +420,40 @@ impl Replay {
             last_exit: None,
             t10: None,
             t90: None,
+            last_ends: Default::default(),
         }
     }
 
     /// Takes the run's next (x_a, x_b) step.
     pub fn observe(&mut self, s: &DenseStep<2>) {
+        self.observe_x(&mut XStep::of_step(s));
+    }
+
+    /// Takes the run's next step of the common refinement of both axes'
+    /// steps: the interval [s0, s1] of the axes' steps `sa`, `sb`, the
+    /// same bits as [`Replay::observe`] of their [`merged_step`], which is
+    /// formed only when a test looks inside the interval.
+    pub fn observe_axes(&mut self, s0: f64, s1: f64, sa: &DenseStep<1>, sb: &DenseStep<1>) {
+        let mut slot = None;
+        let x = &mut XStep::of_axes(s0, s1, sa, sb, &mut slot, &mut self.last_ends);
+        self.observe_x(x);
+    }
+
+    fn observe_x(&mut self, x: &mut XStep) {
         let l = self.levels;
-        self.start.get_or_insert(s.t0());
+        self.start.get_or_insert(x.t0);
         if let XRange::Tracking(r) = &mut self.x {
-            r.observe(s);
+            r.observe_x(x);
         }
-        if let Some(t) = exit_in_step(s, l.centre, l.band) {
+        if let Some(t) = exit_in_step(x, l.centre, l.band) {
             self.last_exit = Some(t);
         }
         if let Some((l10, l90, dir)) = l.rise {
             if self.t10.is_none() {
-                self.t10 = crossing_in_step(s, l10, dir);
+                self.t10 = crossing_in_step(x, l10, dir);
             }
             if self.t90.is_none() {
-                self.t90 = crossing_in_step(s, l90, dir);
+                self.t90 = crossing_in_step(x, l90, dir);
             }
         }
     }
@@ -748,11 +588,11 @@ impl<const M: usize> AxisTracker<M> {
     pub fn with_position_cap(cap: usize) -> Self {
         AxisTracker {
             ranges: [
-                Signal(&[axis_idx::X]),
-                Signal(&[axis_idx::P1]),
-                Signal(&[axis_idx::P2]),
-            ]
-            .map(RangeTracker::new),
+                RangeTracker::new(Signal::One(axis_idx::X)),
+                // Only the peaks of the pressures are asked for.
+                RangeTracker::highest(Signal::One(axis_idx::P1)),
+                RangeTracker::highest(Signal::One(axis_idx::P2)),
+            ],
             positions: Kept::new(cap),
             x0: None,
             y_end: SVector::zeros(),
@@ -769,8 +609,23 @@ impl<const M: usize> AxisTracker<M> {
         self.positions.push(axis_position_of(s));
     }
 
-    /// The record of the steps seen; None when there was no step.
+    /// The record of the steps seen, its steps in an allocation of their
+    /// exact size (for a record a sweep's axis cache may keep); None when
+    /// there was no step.
     pub fn finish(self) -> Option<AxisRecord> {
+        self.finish_with(Kept::into_exact_steps)
+    }
+
+    /// [`AxisTracker::finish`] for a record used once and dropped: its
+    /// steps stay in the buffer they grew in (no copy).
+    pub fn finish_transient(self) -> Option<AxisRecord> {
+        self.finish_with(Kept::into_steps)
+    }
+
+    fn finish_with(
+        self,
+        steps: impl FnOnce(Kept<DenseStep<1>>) -> Option<Vec<DenseStep<1>>>,
+    ) -> Option<AxisRecord> {
         let x0 = self.x0?;
         let [x_range, p1, p2] = self.ranges.map(|r| r.range());
         Some(AxisRecord {
@@ -782,7 +637,7 @@ impl<const M: usize> AxisTracker<M> {
                 peak_p1: p1.1,
                 peak_p2: p2.1,
             },
-            positions: self.positions.into_exact_steps(),
+            positions: steps(self.positions),
         })
     }
 }
@@ -790,17 +645,6 @@ impl<const M: usize> AxisTracker<M> {
 /// The x_c component of a step of one axis, as an [`AxisTracker`] keeps it.
 pub fn axis_position_of<const M: usize>(s: &DenseStep<M>) -> DenseStep<1> {
     s.project([axis_idx::X])
-}
-
-/// The (x_a, x_b) step on [s0, s1] of the common refinement of both axes'
-/// steps, from the steps `sa`, `sb` that cover it (each polynomial
-/// re-expanded on the sub-interval).
-pub fn merged_step(s0: f64, s1: f64, sa: &DenseStep<1>, sb: &DenseStep<1>) -> DenseStep<2> {
-    let (ra, rb) = (sa.restricted(s0, s1), sb.restricted(s0, s1));
-    let pair = |va: &SVector<f64, 1>, vb: &SVector<f64, 1>| SVector::from([va[0], vb[0]]);
-    let (ca, cb) = (ra.coefficients(), rb.coefficients());
-    let coeffs = std::array::from_fn(|k| pair(&ca[k], &cb[k]));
-    DenseStep::new(s0, s1, coeffs, pair(ra.y1(), rb.y1()))
 }
 
 /// Every metric of a run whose two axes were integrated apart, from their
@@ -819,7 +663,7 @@ pub fn metrics_of_axes(a: &AxisRecord, b: &AxisRecord, spec: &MetricSpec) -> Fin
         return Finished::Replay(Box::new(replay));
     };
     for_each_common_interval(pa, pb, |s0, s1, sa, sb| {
-        replay.observe(&merged_step(s0, s1, sa, sb));
+        replay.observe_axes(s0, s1, sa, sb);
     });
     Finished::Metrics(replay.finish())
 }
@@ -876,43 +720,6 @@ mod tests {
             j[(idx::V_A, idx::X_A)] = -self.w * self.w;
             j
         }
-    }
-
-    /// `Signal::may_turn` decides as the product of the interpolant's
-    /// slopes at both ends from `derivative_component` would, on steps
-    /// of every size and shape (SplitMix64 coefficients, near-turning ones
-    /// included).
-    #[test]
-    fn may_turn_is_the_sign_test_of_the_end_slopes() {
-        let mut state = 0x9E37_79B9_7F4A_7C15u64;
-        let mut uniform = || {
-            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let mut turns = 0;
-        for k in 0..20_000 {
-            let t0 = 5.0 * uniform();
-            let h = 10f64.powf(-9.0 * uniform());
-            let mut a: [SVector<f64, 2>; 5] =
-                std::array::from_fn(|_| SVector::from_fn(|_, _| uniform() - 0.5));
-            if k % 3 == 0 {
-                // a_1 + 2 a_2 + 3 a_3 + 4 a_4 close to zero: a turn near the end.
-                a[1][0] = -(2.0 * a[2][0] + 3.0 * a[3][0] + 4.0 * a[4][0]) * (1.0 + 1e-15);
-            }
-            let y1 = a.iter().sum();
-            let s = DenseStep::new(t0, t0 + h, a, y1);
-            for sig in [X_KEPT, Signal(&[1])] {
-                let slope =
-                    |t: f64| -> f64 { sig.0.iter().map(|&i| s.derivative_component(i, t)).sum() };
-                let want = slope(s.t0()) * slope(s.t1()) <= 0.0;
-                assert_eq!(sig.may_turn(&s), want, "step {k}");
-                turns += usize::from(want);
-            }
-        }
-        assert!(turns > 1000, "the test steps turn too rarely: {turns}");
     }
 
     /// Bisection on the closed form for g(t) = 0 in [a, b].
