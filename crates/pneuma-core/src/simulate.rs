@@ -277,8 +277,7 @@ where
 {
     let sim = &p.simulation;
     let system = PneumaticModel::<N>::new(p)?;
-    let options = SolverOptions::new(sim.rtol, model::absolute_tolerances::<N>(sim.atol_position))
-        .with_max_steps(sim.max_steps);
+    let options = joint_options::<N>(sim);
     let clock = split::Clock::start(sim);
     // Metrics and the sampled trajectory on the fly: at most `cap` steps'
     // positions are kept.
@@ -290,6 +289,32 @@ where
             sampler.observe(&system, s);
         }
     })?;
+    let metrics = joint_metrics(p, &system, &options, clock, tracker)?;
+    let trajectory = sampler.map(|s| s.finish(&system));
+    Ok((Run { metrics, stats }, trajectory))
+}
+
+/// The solver options of the joint model of `sim`'s run.
+fn joint_options<const N: usize>(sim: &crate::params::Simulation) -> SolverOptions<N> {
+    SolverOptions::new(sim.rtol, model::absolute_tolerances::<N>(sim.atol_position))
+        .with_max_steps(sim.max_steps)
+}
+
+/// The metrics of a joint run of `p` from the `tracker` that saw all its
+/// steps; when they were too many to keep, the same steps again (the
+/// integration repeated) for the settling and rise times. Shared by the
+/// scalar path and the lanes ([`simulate_many`]).
+fn joint_metrics<const N: usize>(
+    p: &Params,
+    system: &PneumaticModel<N>,
+    options: &SolverOptions<N>,
+    clock: split::Clock,
+    tracker: MetricsTracker<N>,
+) -> Result<Metrics, SimulationError>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    let sim = &p.simulation;
     let (target_a, target_b) = split_reference(p.setpoint.target, p.setpoint.split);
     let spec = MetricSpec {
         target: p.setpoint.target,
@@ -302,18 +327,16 @@ where
     let finished = tracker.finish(&spec).ok_or(SolverError::InvalidInput {
         reason: "the integration produced no step".into(),
     })?;
-    let metrics = match finished {
+    Ok(match finished {
         Finished::Metrics(m) => m,
         // Too many steps to keep: the same steps again, y_final now known.
         Finished::Replay(mut replay) => {
-            integrate_checked(&system, &options, sim, clock, |s| {
+            integrate_checked(system, options, sim, clock, |s| {
                 replay.observe(&positions_of(s))
             })?;
             replay.finish()
         }
-    };
-    let trajectory = sampler.map(|s| s.finish(&system));
-    Ok((Run { metrics, stats }, trajectory))
+    })
 }
 
 /// Integrates the joint model from its initial state to t_end, giving each

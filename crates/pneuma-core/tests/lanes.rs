@@ -1,10 +1,12 @@
 //! The lanes give the scalar path's results bit for bit: every design of
 //! the 729-run grid on every instruction set this CPU has, the reference
 //! cases (spool lag, end stops, dead band...), every Rosenbrock method,
-//! failing and invalid designs, and with the reuse cache.
+//! failing and invalid designs, coupled designs integrated as joint
+//! systems, and with the reuse cache.
 
 use pneuma_core::config::params_from_file;
 use pneuma_core::ode::{Isa, Method};
+use pneuma_core::params::Profile;
 use pneuma_core::simulate::{simulate_many, simulate_reusing, AxisCache, DEFAULT_REUSE_BUDGET};
 use pneuma_core::{simulate, Params, Run, SimulationError};
 
@@ -149,4 +151,88 @@ fn with_the_cache_each_axis_is_integrated_once() {
     let (_, misses) = cache.counts();
     assert!(misses <= scalar_misses, "{misses} > {scalar_misses}");
     assert!(misses > 0);
+}
+
+/// Coupled designs of the 729-run grid: the physical profile, or the paper
+/// profile with `coupled = true`; a third with spool lag (the 12-state
+/// joint system), some on other Rosenbrock methods in the same batch, some
+/// with a horizon too short to settle in.
+fn coupled_designs() -> Vec<Params> {
+    grid_729()
+        .into_iter()
+        .step_by(11)
+        .enumerate()
+        .map(|(k, mut p)| {
+            if k % 4 == 3 {
+                p.options.coupled = Some(true);
+            } else {
+                p.profile = Profile::Physical;
+            }
+            if k % 3 == 1 {
+                p.cylinder_a.valve.time_constant = 4e-3;
+                p.cylinder_b.valve.time_constant = 2e-3 * (k % 2) as f64;
+            }
+            if k % 5 == 4 {
+                p.simulation.t_end = 1.0;
+            }
+            p.simulation.method = match k % 7 {
+                5 => Method::Rodas4p2,
+                6 => Method::Rodas5p,
+                _ => p.simulation.method,
+            };
+            p
+        })
+        .collect()
+}
+
+#[test]
+fn coupled_designs_are_bit_identical_on_every_isa() {
+    let designs = coupled_designs();
+    assert!(designs.iter().all(|p| p.resolved_options().coupled));
+    let lag = designs.iter().filter(|p| p.has_spool_lag()).count();
+    assert!(lag > 10 && lag < designs.len() - 10, "{lag} with spool lag");
+    let runs = assert_same(&designs, "coupled");
+    let ok: Vec<&Run> = runs.iter().filter_map(|r| r.as_ref().ok()).collect();
+    assert_eq!(ok.len(), runs.len(), "every coupled design runs");
+    let moved = ok.iter().filter(|r| r.metrics.moved).count();
+    let settled = ok.iter().filter(|r| r.metrics.settled).count();
+    assert!(
+        moved > 0 && moved < ok.len(),
+        "{moved} of {} moved",
+        ok.len()
+    );
+    assert!(
+        settled > 0 && settled < moved,
+        "{settled} of {moved} moving designs settled"
+    );
+}
+
+#[test]
+fn coupled_failures_are_the_scalar_failures() {
+    let coupled = coupled_designs();
+    let mut designs = Vec::new();
+    // Step budgets that run out at different points, with and without lag.
+    for (k, budget) in [2, 30, 75, 120, 260, 500].into_iter().enumerate() {
+        let mut p = coupled[k * 5 + 1].clone();
+        p.simulation.max_steps = budget;
+        designs.push(p);
+        let mut p = coupled[k * 5 + 2].clone();
+        p.simulation.max_steps = budget;
+        designs.push(p);
+    }
+    // A horizon too short to settle, a zero horizon, an invalid design, a
+    // good one between them.
+    let mut short = coupled[4].clone();
+    short.simulation.t_end = 0.05;
+    designs.push(short);
+    let mut zero = coupled[5].clone();
+    zero.simulation.t_end = 0.0;
+    designs.push(zero);
+    let mut bad = coupled[6].clone();
+    bad.cylinder_b.stroke = -1.0;
+    designs.push(bad);
+    designs.push(coupled[7].clone());
+    let runs = assert_same(&designs, "coupled failures");
+    let failed = runs.iter().filter(|r| r.is_err()).count();
+    assert!(failed >= 6, "{failed} of {} failed", runs.len());
 }

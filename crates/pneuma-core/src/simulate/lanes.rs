@@ -1,12 +1,15 @@
-//! Many designs at once: the axes of a batch of uncoupled runs integrated
-//! side by side on SIMD lanes ([`crate::ode::integrate_lanes`]), each axis
-//! fed to its own [`AxisTracker`] exactly as the scalar path feeds it, so
-//! every run's result is the same bits as [`simulate`](super::simulate)'s.
+//! Many designs at once: the axes of a batch of uncoupled runs, and the
+//! joint systems of its coupled runs ([`joint`]), integrated side by side
+//! on SIMD lanes ([`crate::ode::integrate_lanes`]), each axis or run fed to
+//! its own tracker exactly as the scalar path feeds it, so every run's
+//! result is the same bits as [`simulate`](super::simulate)'s.
 //!
-//! Runs that the lanes do not take (coupled profiles, DOPRI5, a wall-clock
-//! budget, invalid parameters) go the scalar way, one by one. With an
-//! [`AxisCache`], axes integrated before are taken from it and each
-//! distinct new axis is integrated once.
+//! Runs that the lanes do not take (DOPRI5, a wall-clock budget, invalid
+//! parameters) go the scalar way, one by one. With an [`AxisCache`], axes
+//! integrated before are taken from it and each distinct new axis is
+//! integrated once.
+
+mod joint;
 
 use super::reuse::Lookup;
 use super::split::{run_of_axes, AxisJob, AxisName, AxisOutcome, Clock};
@@ -15,6 +18,7 @@ use crate::metrics::{AxisTracker, POSITION_CAP};
 use crate::model::{uncoupled_axes, AxisSystem, AXIS_LAG, AXIS_STATIC};
 use crate::ode::{integrate_lanes, Isa, LaneProblem, Method, SolverError};
 use crate::params::Params;
+use joint::{JointRuns, JointSlot};
 use nalgebra::{Const, DimMin};
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -39,37 +43,42 @@ pub fn simulate_many(
         return params.iter().map(scalar).collect();
     };
     let mut axes = AxisTable::default();
+    let mut joints = JointRuns::default();
     let plans: Vec<Plan> = params
         .iter()
-        .map(|p| match lane_jobs(p) {
-            Some(jobs) => {
-                let slots = jobs.clone().map(|job| axes.slot(job, cache));
-                Plan::Axes(Box::new(jobs), slots)
+        .map(|p| {
+            if !on_lanes(p) {
+                return Plan::Done(scalar(p));
             }
-            None => Plan::Done(scalar(p)),
+            if let Some(axes_of_p) = uncoupled_axes(p) {
+                let jobs = axes_of_p.map(|(axis, mass)| AxisJob::new(p, axis, mass));
+                let slots = jobs.clone().map(|job| axes.slot(job, cache));
+                return Plan::Axes(Box::new(jobs), slots);
+            }
+            match joints.take(p) {
+                Some(slot) => Plan::Joint(slot),
+                None => Plan::Done(scalar(p)),
+            }
         })
         .collect();
     let fresh = axes.integrate(isa, cache);
+    let mut joint_results = joints.integrate(isa);
     plans
         .into_iter()
         .zip(params)
         .map(|(plan, p)| match plan {
             Plan::Done(r) => r,
             Plan::Axes(jobs, slots) => finish_run(p, &jobs, &fresh, &slots),
+            Plan::Joint(slot) => joint_results.take(slot),
         })
         .collect()
 }
 
-/// The axis jobs of `p` if its run can go on the lanes: valid, uncoupled,
-/// a Rosenbrock method, no wall-clock budget.
-fn lane_jobs(p: &Params) -> Option<[AxisJob; 2]> {
-    p.validate().ok()?;
+/// Whether the run of `p` can go on the lanes: valid, a Rosenbrock method,
+/// no wall-clock budget.
+fn on_lanes(p: &Params) -> bool {
     let sim = &p.simulation;
-    if !sim.method.properties().uses_jacobian || Clock::start(sim).is_limited() {
-        return None;
-    }
-    let axes = uncoupled_axes(p)?;
-    Some(axes.map(|(axis, mass)| AxisJob::new(p, axis, mass)))
+    p.validate().is_ok() && sim.method.properties().uses_jacobian && !Clock::start(sim).is_limited()
 }
 
 /// What becomes of one design.
@@ -78,6 +87,8 @@ enum Plan {
     Done(Result<Run, SimulationError>),
     /// Its axes A and B, and where their outcomes come from.
     Axes(Box<[AxisJob; 2]>, [Slot; 2]),
+    /// A coupled run: one joint system on the lanes.
+    Joint(JointSlot),
 }
 
 /// Where an axis's outcome comes from.
