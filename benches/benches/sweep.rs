@@ -4,7 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use pneuma_core::ode::Isa;
-use pneuma_core::simulate::{simulate_many, AxisCache, DEFAULT_REUSE_BUDGET};
+use pneuma_core::simulate::{joint_on_lanes, simulate_many, AxisCache, DEFAULT_REUSE_BUDGET};
 use pneuma_doe::analysis::SnType;
 use pneuma_doe::analyze;
 use pneuma_doe::design::orthogonal;
@@ -202,6 +202,22 @@ fn lanes(c: &mut Criterion) {
         );
         g.bench_function(label, |b| {
             b.iter(|| black_box(simulate_many(&moving, None, isa)))
+        });
+    }
+    // The physical profile: coupled runs, the joint system on the lanes
+    // where sweeps put it (`joint_on_lanes`), else the scalar path.
+    let physical = pneuma_bench::moving_physical_designs(32);
+    eprintln!("lanes: {} moving physical designs", physical.len());
+    let isas = Isa::ALL
+        .into_iter()
+        .filter(|&i| i.available() && joint_on_lanes(i));
+    for isa in std::iter::once(None).chain(isas.map(Some)) {
+        let label = format!(
+            "grid-6561-physical-moving/{}",
+            isa.map_or("scalar", |i: Isa| i.name())
+        );
+        g.bench_function(label, |b| {
+            b.iter(|| black_box(simulate_many(&physical, None, isa)))
         });
     }
     g.finish();

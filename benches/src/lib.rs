@@ -44,12 +44,34 @@ pub fn mid_stroke_state() -> SVector<f64, N_STATIC> {
 /// Every `step`-th design of `studies/grid-6561.toml` whose pistons move
 /// (the lanes' throughput sample: a design at rest costs a few steps).
 pub fn moving_grid_designs(step: usize) -> Vec<Params> {
-    use pneuma_core::{ode::Isa, simulate::simulate_many};
+    moving(grid_6561_designs(), step)
+}
+
+/// [`moving_grid_designs`] under the physical profile (coupled: the joint
+/// system of 10 states), from every `step`-th design of the grid.
+pub fn moving_physical_designs(step: usize) -> Vec<Params> {
+    let designs = grid_6561_designs()
+        .into_iter()
+        .step_by(step)
+        .map(|mut p| {
+            p.profile = Profile::Physical;
+            p
+        })
+        .collect();
+    moving(designs, 1)
+}
+
+fn grid_6561_designs() -> Vec<Params> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../studies/grid-6561.toml");
     let study = pneuma_doe::study::Study::from_file(&path).expect("grid-6561");
-    let designs: Vec<Params> = (1..=study.run_count())
+    (1..=study.run_count())
         .map(|r| study.params(&study.run_spec(r).unwrap(), 0).unwrap())
-        .collect();
+        .collect()
+}
+
+/// Every `step`-th of the `designs` that move.
+fn moving(designs: Vec<Params>, step: usize) -> Vec<Params> {
+    use pneuma_core::{ode::Isa, simulate::simulate_many};
     simulate_many(&designs, None, Some(Isa::detect()))
         .into_iter()
         .zip(designs)

@@ -4,11 +4,16 @@
 //! failing and invalid designs, coupled designs integrated as joint
 //! systems, and with the reuse cache.
 
+use nalgebra::{Const, DimMin};
 use pneuma_core::config::params_from_file;
-use pneuma_core::ode::{Isa, Method};
+use pneuma_core::model::{absolute_tolerances, PneumaticModel, N_LAG, N_STATIC};
+use pneuma_core::ode::{integrate, integrate_lanes, Isa, LaneProblem, Method, SolverOptions};
 use pneuma_core::params::Profile;
-use pneuma_core::simulate::{simulate_many, simulate_reusing, AxisCache, DEFAULT_REUSE_BUDGET};
+use pneuma_core::simulate::{
+    joint_on_lanes, simulate_many, simulate_reusing, AxisCache, DEFAULT_REUSE_BUDGET,
+};
 use pneuma_core::{simulate, Params, Run, SimulationError};
+use std::ops::ControlFlow;
 
 const CASES: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -235,4 +240,77 @@ fn coupled_failures_are_the_scalar_failures() {
     let runs = assert_same(&designs, "coupled failures");
     let failed = runs.iter().filter(|r| r.is_err()).count();
     assert!(failed >= 6, "{failed} of {} failed", runs.len());
+}
+
+/// The joint systems of `designs` (all of `N` states and one method) on
+/// the lanes of every available instruction set, sweeps using them or not
+/// ([`joint_on_lanes`]): every step the same bits as `integrate`'s.
+fn assert_joint_steps<const N: usize>(designs: &[&Params])
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    let systems: Vec<PneumaticModel<N>> = designs
+        .iter()
+        .map(|p| PneumaticModel::new(p).expect("a joint model"))
+        .collect();
+    let problems: Vec<LaneProblem<'_, N, PneumaticModel<N>>> = systems
+        .iter()
+        .zip(designs)
+        .map(|(system, p)| LaneProblem {
+            system,
+            t0: 0.0,
+            y0: system.initial_state(),
+            t_end: p.simulation.t_end,
+            options: SolverOptions::new(
+                p.simulation.rtol,
+                absolute_tolerances::<N>(p.simulation.atol_position),
+            )
+            .with_max_steps(p.simulation.max_steps),
+        })
+        .collect();
+    let method = designs[0].simulation.method;
+    let scalar: Vec<(Vec<String>, String)> = problems
+        .iter()
+        .map(|q| {
+            let mut steps = Vec::new();
+            let r = integrate(method, q.system, q.t0, q.y0, q.t_end, &q.options, |s| {
+                steps.push(format!("{s:?}"));
+                ControlFlow::Continue(())
+            });
+            (steps, format!("{r:?}"))
+        })
+        .collect();
+    assert!(scalar.iter().map(|(s, _)| s.len()).sum::<usize>() > 100 * designs.len());
+    for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
+        let mut steps = vec![Vec::new(); problems.len()];
+        let out = integrate_lanes(method, isa, &problems, |i, s| {
+            steps[i].push(format!("{s:?}"))
+        })
+        .expect("a Rosenbrock method");
+        for (i, ((s, r), (ls, lr))) in scalar.iter().zip(steps.iter().zip(&out)).enumerate() {
+            assert!(s == ls, "{N} states, {}, design {i}: steps", isa.name());
+            assert_eq!(
+                r,
+                &format!("{lr:?}"),
+                "{N} states, {}, design {i}",
+                isa.name()
+            );
+        }
+    }
+}
+
+#[test]
+fn joint_systems_take_the_scalar_steps_on_every_isa() {
+    let designs = coupled_designs();
+    let of = |lag: bool| -> Vec<&Params> {
+        designs
+            .iter()
+            .filter(|p| p.has_spool_lag() == lag && p.simulation.method == Method::Rodas4)
+            .collect()
+    };
+    let (statics, lags) = (of(false), of(true));
+    assert!(statics.len() > 10 && lags.len() > 10);
+    assert_joint_steps::<N_STATIC>(&statics);
+    assert_joint_steps::<N_LAG>(&lags);
+    assert!(joint_on_lanes(Isa::Avx2));
 }

@@ -8,9 +8,12 @@
 //! stages (the stage points, the right-hand sides' combinations, the
 //! products with W⁻¹, y1 and the error estimate), in structure-of-arrays
 //! form: loops over `[f64; L]` that the compiler turns into AVX-512, AVX2 or
-//! SSE2 instructions, chosen at run time ([`Isa`]). The right-hand side, the
-//! Jacobian, the factorisation of W and the interpolant are the scalar
-//! functions, called lane by lane.
+//! SSE2 instructions, chosen at run time ([`Isa`]). W is inverted across
+//! the lanes when it is small (an axis), or factorised across them when
+//! every lane's J is one coupled block and quadratures (the joint model:
+//! [`block`]); any other W is factorised lane by lane. The right-hand side,
+//! the Jacobian and the interpolant are the scalar functions, called lane
+//! by lane.
 //!
 //! Every lane performs the very operations of the scalar step, in the same
 //! order (the scalar code is written component by component for this: see
@@ -19,6 +22,9 @@
 //! same bits as [`integrate`](super::integrate)'s on every CPU.
 
 use nalgebra::{Const, DimMin, SVector};
+
+mod block;
+use block::{BlockLayout, BlockLu, LayoutCache};
 
 use super::control::{error_norm, StepController};
 use super::dense::DenseStep;
@@ -215,6 +221,8 @@ struct Lane<'a, const N: usize, const K: usize, T, S> {
     singular: usize,
     /// The trial under way ends the integration.
     last: bool,
+    /// The layout of W's structure for a factorisation across the lanes.
+    layout: LayoutCache<N>,
 }
 
 /// What a lane does next.
@@ -256,6 +264,7 @@ where
             failure: Failure::ErrorTest,
             singular: 0,
             last: false,
+            layout: LayoutCache::new(),
         })
     }
 
@@ -294,6 +303,12 @@ where
         };
         self.method.prepare_jacobian(at, &mut self.stats);
         Next::Trial
+    }
+
+    /// The layout of W's structure at this trial, if it is one block.
+    fn block_layout(&mut self) -> Option<BlockLayout<N>> {
+        let work = self.method.work();
+        self.layout.layout(&work.structure, &work.jac)
     }
 
     /// The trial's W is singular: retry smaller, or fail after too many.
@@ -373,6 +388,10 @@ struct Soa<const N: usize, const K: usize, const L: usize> {
     y_last: [[f64; L]; N],
     y1: [[f64; L]; N],
     err: [[f64; L]; N],
+    /// The factors of every lane's W when they are of one block.
+    block: BlockLu<N, L>,
+    /// The layout of this round's block factorisation across the lanes.
+    layout: Option<BlockLayout<N>>,
 }
 
 impl<const N: usize, const K: usize, const L: usize> Soa<N, K, L> {
@@ -390,6 +409,8 @@ impl<const N: usize, const K: usize, const L: usize> Soa<N, K, L> {
             y_last: [[0.0; L]; N],
             y1: [[0.0; L]; N],
             err: [[0.0; L]; N],
+            block: BlockLu::new(),
+            layout: None,
         })
     }
 
@@ -451,7 +472,7 @@ where
                 }
             }
         }
-        let direct = factor_round(
+        let solve = factor_round(
             T::TABLEAU.gamma,
             &mut soa,
             &mut lanes,
@@ -461,7 +482,7 @@ where
         if !ready.contains(&true) {
             continue;
         }
-        stage_round::<N, K, T, S, L>(T::TABLEAU, &mut soa, &lanes, &ready, direct);
+        stage_round::<N, K, T, S, L>(T::TABLEAU, &mut soa, &lanes, &ready, solve);
         for (l, slot) in lanes.iter_mut().enumerate() {
             let Some(lane) = slot.as_mut().filter(|_| ready[l]) else {
                 continue;
@@ -487,9 +508,21 @@ where
         .collect()
 }
 
+/// How a round's W⁻¹ r are formed.
+#[derive(Clone, Copy, PartialEq)]
+enum Solve {
+    /// W⁻¹ of every lane, inverted across the lanes (`soa.inv`).
+    Direct,
+    /// LU factors of one block across the lanes (`soa.block`).
+    Block,
+    /// Each lane's own factorisation.
+    LaneByLane,
+}
+
 /// W of every `ready` lane: inverted across the lanes when every one has
-/// the direct structure (returns true), else factorised lane by lane. A
-/// lane whose W is singular leaves `ready` (it retries or fails).
+/// the direct structure, factorised across them when every one has the
+/// same structure of one block, else factorised lane by lane. A lane whose
+/// W is singular leaves `ready` (it retries or fails).
 #[inline(always)]
 fn factor_round<const N: usize, const K: usize, T, S, const L: usize>(
     gamma: f64,
@@ -497,33 +530,32 @@ fn factor_round<const N: usize, const K: usize, T, S, const L: usize>(
     lanes: &mut [Option<Lane<'_, N, K, T, S>>; L],
     ready: &mut [bool; L],
     outcomes: &mut [Option<Result<Stats, SolverError>>],
-) -> bool
+) -> Solve
 where
     T: RosenbrockScheme<K>,
     S: OdeSystem<N>,
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
-    let direct = lanes.iter().zip(&*ready).all(|(lane, &r)| {
-        !r || lane
-            .as_ref()
-            .is_some_and(|l| l.method.work().structure.is_direct())
-    });
+    let solve = round_solve(soa, lanes, ready);
     let mut regular = [true; L];
     for (l, slot) in lanes.iter_mut().enumerate() {
         let Some(lane) = slot.as_mut().filter(|_| ready[l]) else {
             continue;
         };
         soa.load(l, lane);
-        if !direct {
+        if solve == Solve::LaneByLane {
             regular[l] = lane.method.work_mut().factor(gamma, lane.h);
         }
     }
-    if direct {
+    if solve != Solve::LaneByLane {
         let mut d = [0.0; L];
         for l in 0..L {
             d[l] = 1.0 / (gamma * soa.h[l]);
         }
-        regular = invert_lanes(&soa.jac, &d, &mut soa.inv);
+        regular = match (solve, &soa.layout) {
+            (Solve::Block, Some(layout)) => soa.block.factor(layout, &soa.jac, &d),
+            _ => invert_lanes(&soa.jac, &d, &mut soa.inv),
+        };
     }
     for (l, slot) in lanes.iter_mut().enumerate() {
         let Some(lane) = slot.as_mut().filter(|_| ready[l] && !regular[l]) else {
@@ -535,7 +567,47 @@ where
             *slot = None;
         }
     }
-    direct
+    solve
+}
+
+/// How the `ready` lanes' W are solved this round (`soa.layout` set to the
+/// block's for [`Solve::Block`]).
+#[inline(always)]
+fn round_solve<const N: usize, const K: usize, T, S, const L: usize>(
+    soa: &mut Soa<N, K, L>,
+    lanes: &mut [Option<Lane<'_, N, K, T, S>>; L],
+    ready: &[bool; L],
+) -> Solve
+where
+    T: RosenbrockScheme<K>,
+    S: OdeSystem<N>,
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    let mut busy = lanes
+        .iter_mut()
+        .zip(ready)
+        .filter(|(_, &r)| r)
+        .filter_map(|(lane, _)| lane.as_mut());
+    let Some(first) = busy.next() else {
+        return Solve::LaneByLane;
+    };
+    if first.method.work().structure.is_direct() {
+        let direct = busy.all(|l| l.method.work().structure.is_direct());
+        return if direct {
+            Solve::Direct
+        } else {
+            Solve::LaneByLane
+        };
+    }
+    soa.layout = first.block_layout();
+    let Some(layout) = soa.layout else {
+        return Solve::LaneByLane;
+    };
+    if busy.all(|l| l.block_layout() == Some(layout)) {
+        Solve::Block
+    } else {
+        Solve::LaneByLane
+    }
 }
 
 /// W⁻¹ = (d I − J)⁻¹ of every lane whose J has the direct structure, the
@@ -680,7 +752,7 @@ fn stage_round<const N: usize, const K: usize, T, S, const L: usize>(
     soa: &mut Soa<N, K, L>,
     lanes: &[Option<Lane<'_, N, K, T, S>>; L],
     ready: &[bool; L],
-    direct: bool,
+    solve: Solve,
 ) where
     T: RosenbrockScheme<K>,
     S: OdeSystem<N>,
@@ -739,11 +811,15 @@ fn stage_round<const N: usize, const K: usize, T, S, const L: usize>(
                 }
             }
         }
-        if direct {
-            soa.u[i] = apply_inverses(&soa.inv, &rhs);
-        } else {
-            solve_lane_by_lane(lanes, ready, &rhs, &mut soa.u[i]);
-        }
+        soa.u[i] = match (solve, &soa.layout) {
+            (Solve::Direct, _) => apply_inverses(&soa.inv, &rhs),
+            (Solve::Block, Some(layout)) => soa.block.solve(layout, &rhs),
+            _ => {
+                let mut u = [[0.0; L]; N];
+                solve_lane_by_lane(lanes, ready, &rhs, &mut u);
+                u
+            }
+        };
     }
     combine_end(tab, soa);
 }

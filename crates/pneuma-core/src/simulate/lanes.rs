@@ -5,7 +5,8 @@
 //! result is the same bits as [`simulate`](super::simulate)'s.
 //!
 //! Runs that the lanes do not take (DOPRI5, a wall-clock budget, invalid
-//! parameters) go the scalar way, one by one. With an [`AxisCache`], axes
+//! parameters, coupled runs on an instruction set where the joint system
+//! is no faster: [`joint_on_lanes`]) go the scalar way, one by one. With an [`AxisCache`], axes
 //! integrated before are taken from it and each distinct new axis is
 //! integrated once.
 
@@ -18,6 +19,7 @@ use crate::metrics::{AxisTracker, POSITION_CAP};
 use crate::model::{uncoupled_axes, AxisSystem, AXIS_LAG, AXIS_STATIC};
 use crate::ode::{integrate_lanes, Isa, LaneProblem, Method, SolverError};
 use crate::params::Params;
+pub use joint::joint_on_lanes;
 use joint::{JointRuns, JointSlot};
 use nalgebra::{Const, DimMin};
 use std::collections::HashMap;
@@ -43,7 +45,7 @@ pub fn simulate_many(
         return params.iter().map(scalar).collect();
     };
     let mut axes = AxisTable::default();
-    let mut joints = JointRuns::default();
+    let mut joints = JointRuns::new(isa);
     let plans: Vec<Plan> = params
         .iter()
         .map(|p| {

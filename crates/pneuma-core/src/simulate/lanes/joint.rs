@@ -13,9 +13,20 @@ use crate::ode::{integrate_lanes, Isa, LaneProblem, Method};
 use crate::params::Params;
 use nalgebra::{Const, DimMin};
 
+/// Whether coupled runs go on the lanes of `isa`: on AVX2 only. On the
+/// project's VM (helper, loaded, CPU time per design against the scalar
+/// path in the same run, `lanes_cpu`) the joint system measured 1.03-1.08x
+/// faster on AVX2, 0.89-1.00x on AVX-512 (8 lanes: the work arrays outgrow
+/// the registers) and 0.94-1.03x on SSE2: there they stay off, so that
+/// coupled profiles never get slower.
+pub fn joint_on_lanes(isa: Isa) -> bool {
+    isa == Isa::Avx2
+}
+
 /// The joint runs of a batch, by state size.
-#[derive(Default)]
 pub(super) struct JointRuns<'p> {
+    /// [`joint_on_lanes`] for the batch's instruction set.
+    enabled: bool,
     statics: Vec<Member<'p, N_STATIC>>,
     lags: Vec<Member<'p, N_LAG>>,
 }
@@ -34,10 +45,20 @@ struct Member<'p, const N: usize> {
 }
 
 impl<'p> JointRuns<'p> {
+    /// None yet, for the lanes of `isa`.
+    pub(super) fn new(isa: Isa) -> Self {
+        JointRuns {
+            enabled: joint_on_lanes(isa),
+            statics: Vec::new(),
+            lags: Vec::new(),
+        }
+    }
+
     /// Takes `p` (valid, with a Rosenbrock method and no wall-clock budget)
-    /// when its profile is coupled; None leaves it to the caller.
+    /// when its profile is coupled and the joint system goes on these
+    /// lanes; None leaves it to the caller.
     pub(super) fn take(&mut self, p: &'p Params) -> Option<JointSlot> {
-        if !p.resolved_options().coupled {
+        if !self.enabled || !p.resolved_options().coupled {
             return None;
         }
         if p.has_spool_lag() {
