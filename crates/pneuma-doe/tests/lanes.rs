@@ -36,3 +36,24 @@ fn a_study_with_noise_conditions_and_failures_is_the_same_on_lanes() {
     assert!(failed > 0, "no run failed");
     assert!(runs_csv(&study, 2, true, true) == scalar);
 }
+
+#[test]
+fn a_coupled_study_is_the_same_with_the_joint_system_on_lanes() {
+    // The physical profile: every run a joint system (on the lanes where
+    // sweeps put coupled runs), with spool lag on some runs for the
+    // 12-state form.
+    let text = std::fs::read_to_string(Path::new(STUDIES).join("l9-physical.toml")).expect("l9");
+    let study = Study::from_toml(&text, Path::new(STUDIES)).expect("l9-physical");
+    let scalar = runs_csv(&study, 1, false, false);
+    assert_eq!(scalar.iter().filter(|&&b| b == b'\n').count(), 10);
+    for threads in [1, 2] {
+        assert!(
+            runs_csv(&study, threads, true, true) == scalar,
+            "{threads} threads"
+        );
+    }
+    let lag = text.replace("[base]", "[base]\ncylinder_a.valve.time_constant = 0.004");
+    let study = Study::from_toml(&lag, Path::new(STUDIES)).expect("l9-physical with lag");
+    let scalar = runs_csv(&study, 1, false, false);
+    assert!(runs_csv(&study, 2, false, true) == scalar, "spool lag");
+}
