@@ -14,11 +14,12 @@ use crate::params::Params;
 use nalgebra::{Const, DimMin};
 
 /// Whether coupled runs go on the lanes of `isa`: on AVX2 only. On the
-/// project's VM (helper, loaded, CPU time per design against the scalar
-/// path in the same run, `lanes_cpu`) the joint system measured 1.03-1.08x
-/// faster on AVX2, 0.89-1.00x on AVX-512 (8 lanes: the work arrays outgrow
-/// the registers) and 0.94-1.03x on SSE2: there they stay off, so that
-/// coupled profiles never get slower.
+/// project's VM (helper, loaded, CPU time per moving design against the
+/// scalar path in the same run, `lanes_cpu`) the joint system's
+/// integration measured 1.11-1.12x faster on AVX2, 0.98-1.01x on AVX-512
+/// (8 lanes: the work arrays outgrow the registers) and 0.96-0.98x on
+/// SSE2 (with the metrics: 1.0-1.08x, 0.89-1.00x, 0.94-1.03x): there they
+/// stay off, so that coupled profiles never get slower.
 pub fn joint_on_lanes(isa: Isa) -> bool {
     isa == Isa::Avx2
 }
