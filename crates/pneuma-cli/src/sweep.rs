@@ -32,8 +32,9 @@ pub struct SweepArgs {
     /// runs (the same results; for benchmarks of integration throughput).
     #[arg(long)]
     pub no_reuse: bool,
-    /// Integrate every run on its own instead of batching the uncoupled
-    /// runs' axes on SIMD lanes (the same results; for benchmarks).
+    /// Integrate every run on its own instead of batching runs on SIMD
+    /// lanes where that is faster (coupled profiles on AVX2; the same
+    /// results; for benchmarks).
     #[arg(long)]
     pub no_lanes: bool,
 }

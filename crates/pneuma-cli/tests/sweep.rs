@@ -109,14 +109,17 @@ fn killed_sweep_resumes_to_identical_files() {
     kill_and_resume(&dir, &slow_study(&dir), &["--no-lanes"]);
 }
 
-/// The default path: runs go to the SIMD lanes in batches of 16, so the
-/// kill lands between batches; the 729-run grid has 46 of them.
+/// The default path with lanes: coupled runs (the physical profile) go to
+/// the SIMD lanes in batches of 16 where the CPU has AVX2, so the kill
+/// lands between batches; the 729-run grid has 46 of them.
 #[test]
 fn killed_lanes_sweep_resumes_to_identical_files() {
     let dir = temp_dir("resume-lanes");
     let text = std::fs::read_to_string(root().join("studies/grid-729.toml"))
         .unwrap()
-        .replace("rtol = 1e-6", "rtol = 1e-8");
+        .replace("rtol = 1e-6", "rtol = 1e-8")
+        .replace("profile = \"paper\"", "profile = \"physical\"");
+    assert!(text.contains("profile = \"physical\""));
     let study = dir.join("slow-grid.toml");
     std::fs::write(&study, text).unwrap();
     kill_and_resume(&dir, &study, &[]);
@@ -134,10 +137,16 @@ fn kill_and_resume(dir: &Path, study: &Path, flags: &[&str]) {
         .lines()
         .count();
     let out = dir.join("killed");
-    // Kill at increasing delays until the kill lands mid-sweep (the exact
-    // point varies from run to run: that is the randomness of the test).
+    // Kill as soon as runs.csv holds a first run (polled every ms): the
+    // sweep is then part-way whatever the machine's speed; where it still
+    // finished first, try again.
+    let lines_of = |out: &Path| {
+        std::fs::read_to_string(out.join("runs.csv"))
+            .map(|t| t.lines().count())
+            .unwrap_or(0)
+    };
     let mut interrupted = false;
-    for delay_ms in [40u64, 80, 120, 200, 300, 500] {
+    for _attempt in 0..6 {
         let _ = std::fs::remove_dir_all(&out);
         let mut child = bin()
             // Without axis reuse, so that the sweep lasts long enough to be
@@ -152,12 +161,12 @@ fn kill_and_resume(dir: &Path, study: &Path, flags: &[&str]) {
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        std::thread::sleep(Duration::from_millis(delay_ms));
+        while child.try_wait().unwrap().is_none() && lines_of(&out) < 2 {
+            std::thread::sleep(Duration::from_millis(1));
+        }
         let _ = child.kill(); // SIGKILL
         let _ = child.wait();
-        let lines = std::fs::read_to_string(out.join("runs.csv"))
-            .map(|t| t.lines().count())
-            .unwrap_or(0);
+        let lines = lines_of(&out);
         if lines > 1 && lines < total_lines {
             interrupted = true;
             break;

@@ -13,7 +13,7 @@ mod lanes;
 mod reuse;
 mod split;
 
-pub use lanes::{joint_on_lanes, simulate_many};
+pub use lanes::{joint_on_lanes, lanes_pay_off, simulate_many};
 pub use reuse::{lookup_hashes, AxisCache, DEFAULT_REUSE_BUDGET};
 pub use split::{AxisJob, AxisOutcome};
 

@@ -10,7 +10,7 @@ use pneuma_core::config::ConfigError;
 use pneuma_core::metric_table::{metric_values, METRICS};
 use pneuma_core::ode::Isa;
 use pneuma_core::simulate::{
-    lookup_hashes, simulate_many, simulate_reusing, AxisCache, DEFAULT_REUSE_BUDGET,
+    lanes_pay_off, lookup_hashes, simulate_many, simulate_reusing, AxisCache, DEFAULT_REUSE_BUDGET,
 };
 use pneuma_core::{simulate, Params, Run};
 use std::collections::BTreeMap;
@@ -179,8 +179,9 @@ pub struct SweepWay {
     /// Identical axis runs are shared through a cache planned for the
     /// runs (`pneuma sweep --no-reuse` turns it off).
     pub reuse: bool,
-    /// Uncoupled Rosenbrock runs go on the lanes of [`Isa::preferred`]
-    /// (`--no-lanes` turns it off).
+    /// Runs go on the lanes of [`Isa::preferred`] where that is faster
+    /// ([`lanes_pay_off`] for the first run's design: coupled runs on
+    /// AVX2); `--no-lanes` turns it off.
     pub lanes: bool,
 }
 
@@ -188,7 +189,8 @@ pub struct SweepWay {
 /// every sweep does (the CLI's, Python's, a dask chunk's, the full-grid
 /// check): with `way.reuse` through a [`planned_cache`] of these runs of
 /// [`DEFAULT_REUSE_BUDGET`], which lives as long as the call; with
-/// `way.lanes` by [`run_ordered_lanes`], else by [`run_ordered_with`].
+/// `way.lanes`, where the lanes pay off, by [`run_ordered_lanes`], else by
+/// [`run_ordered_with`].
 /// The records are the same bits either way.
 pub fn run_ordered_as_sweep<E>(
     study: &Study,
@@ -200,8 +202,14 @@ pub fn run_ordered_as_sweep<E>(
     let cache = way
         .reuse
         .then(|| planned_cache(study, todo.clone(), &spec_of, DEFAULT_REUSE_BUDGET));
-    if way.lanes {
-        run_ordered_lanes(study, todo, spec_of, cache.as_ref(), Isa::preferred(), sink)
+    let isa = Isa::preferred();
+    let pays_off = || {
+        let spec = spec_of(todo.start)?;
+        let p = study.params(&spec, 0).ok()?;
+        Some(lanes_pay_off(&p, isa))
+    };
+    if way.lanes && pays_off() == Some(true) {
+        run_ordered_lanes(study, todo, spec_of, cache.as_ref(), isa, sink)
     } else {
         run_ordered_with(study, todo, spec_of, cache.as_ref(), sink)
     }

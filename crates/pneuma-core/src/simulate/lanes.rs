@@ -76,6 +76,19 @@ pub fn simulate_many(
         .collect()
 }
 
+/// Whether a sweep of designs like `p` is faster on the lanes of `isa`
+/// than run by run: only coupled runs, where [`joint_on_lanes`] says so.
+/// An uncoupled run's axes measured slower on every instruction set since
+/// the scalar step keeps the model's rates and W⁻¹ in registers (CPU time
+/// per moving design of the 6,561 grid, reuse off, `lanes_cpu`, idle VM:
+/// scalar 287 µs, AVX2 347, SSE2 388, AVX-512 434): the lanes evaluate the
+/// rates lane by lane, and the narrow stores of each lane's state and rates
+/// cannot be forwarded to the wide loads of the vector stages. Results are
+/// the same bits either way.
+pub fn lanes_pay_off(p: &Params, isa: Isa) -> bool {
+    uncoupled_axes(p).is_none() && joint_on_lanes(isa)
+}
+
 /// Whether the run of `p` can go on the lanes: valid, a Rosenbrock method,
 /// no wall-clock budget.
 fn on_lanes(p: &Params) -> bool {
