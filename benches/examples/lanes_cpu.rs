@@ -12,9 +12,9 @@
 //!
 //! `cargo run --release -p pneuma-bench --example lanes_cpu [STEP] [REPS]`
 
-use pneuma_core::model::{absolute_tolerances, PneumaticModel, N_STATIC};
-use pneuma_core::ode::{integrate, integrate_lanes, Isa, LaneProblem, SolverOptions};
-use pneuma_core::simulate::{joint_on_lanes, simulate_many};
+use pneuma_core::model::{PneumaticModel, N_STATIC};
+use pneuma_core::ode::{integrate, integrate_lanes, Isa, LaneProblem};
+use pneuma_core::simulate::{joint_on_lanes, joint_options, simulate_many};
 use std::hint::black_box;
 use std::ops::ControlFlow;
 
@@ -56,11 +56,7 @@ fn main() {
             t0: 0.0,
             y0: system.initial_state(),
             t_end: p.simulation.t_end,
-            options: SolverOptions::new(
-                p.simulation.rtol,
-                absolute_tolerances::<N_STATIC>(p.simulation.atol_position),
-            )
-            .with_max_steps(p.simulation.max_steps),
+            options: joint_options::<N_STATIC>(&p.simulation),
         })
         .collect();
     let method = physical[0].simulation.method;

@@ -294,8 +294,10 @@ where
     Ok((Run { metrics, stats }, trajectory))
 }
 
-/// The solver options of the joint model of `sim`'s run.
-fn joint_options<const N: usize>(sim: &crate::params::Simulation) -> SolverOptions<N> {
+/// The solver options of the joint model of `sim`'s run (tolerances scaled
+/// from rtol and the position's atol, the step budget), as `simulate` and
+/// the lanes integrate it.
+pub fn joint_options<const N: usize>(sim: &crate::params::Simulation) -> SolverOptions<N> {
     SolverOptions::new(sim.rtol, model::absolute_tolerances::<N>(sim.atol_position))
         .with_max_steps(sim.max_steps)
 }

@@ -6,11 +6,11 @@
 
 use nalgebra::{Const, DimMin};
 use pneuma_core::config::params_from_file;
-use pneuma_core::model::{absolute_tolerances, PneumaticModel, N_LAG, N_STATIC};
-use pneuma_core::ode::{integrate, integrate_lanes, Isa, LaneProblem, Method, SolverOptions};
+use pneuma_core::model::{PneumaticModel, N_LAG, N_STATIC};
+use pneuma_core::ode::{integrate, integrate_lanes, Isa, LaneProblem, Method};
 use pneuma_core::params::Profile;
 use pneuma_core::simulate::{
-    joint_on_lanes, simulate_many, simulate_reusing, AxisCache, DEFAULT_REUSE_BUDGET,
+    joint_on_lanes, joint_options, simulate_many, simulate_reusing, AxisCache, DEFAULT_REUSE_BUDGET,
 };
 use pneuma_core::{simulate, Params, Run, SimulationError};
 use std::ops::ControlFlow;
@@ -261,11 +261,7 @@ where
             t0: 0.0,
             y0: system.initial_state(),
             t_end: p.simulation.t_end,
-            options: SolverOptions::new(
-                p.simulation.rtol,
-                absolute_tolerances::<N>(p.simulation.atol_position),
-            )
-            .with_max_steps(p.simulation.max_steps),
+            options: joint_options::<N>(&p.simulation),
         })
         .collect();
     let method = designs[0].simulation.method;

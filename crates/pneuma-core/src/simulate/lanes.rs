@@ -26,7 +26,9 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 /// Simulates every design of `params`, in order, with the uncoupled runs'
-/// axes on the lanes of `isa` (None: every run the scalar way), taking and
+/// axes and the coupled runs' joint systems on the lanes of `isa` (None:
+/// every run the scalar way; whether the lanes are the faster way is the
+/// caller's choice, [`lanes_pay_off`] for sweeps), taking and
 /// storing axes in `cache` when given. Element i is what
 /// [`simulate_reusing`](super::simulate_reusing) (or
 /// [`simulate`](super::simulate) without a cache) gives for `params[i]`,
@@ -45,7 +47,7 @@ pub fn simulate_many(
         return params.iter().map(scalar).collect();
     };
     let mut axes = AxisTable::default();
-    let mut joints = JointRuns::new(isa);
+    let mut joints = JointRuns::new();
     let plans: Vec<Plan> = params
         .iter()
         .map(|p| {

@@ -13,7 +13,8 @@ use crate::ode::{integrate_lanes, Isa, LaneProblem, Method};
 use crate::params::Params;
 use nalgebra::{Const, DimMin};
 
-/// Whether coupled runs go on the lanes of `isa`: on AVX2 only. On the
+/// Whether coupled runs are faster on the lanes of `isa` (what
+/// [`lanes_pay_off`](super::lanes_pay_off) asks for sweeps): on AVX2 only. On the
 /// project's VM (helper, loaded, CPU time per moving design against the
 /// scalar path in the same run, `lanes_cpu`) the joint system's
 /// integration measured 1.11-1.12x faster on AVX2, 0.98-1.01x on AVX-512
@@ -26,8 +27,6 @@ pub fn joint_on_lanes(isa: Isa) -> bool {
 
 /// The joint runs of a batch, by state size.
 pub(super) struct JointRuns<'p> {
-    /// [`joint_on_lanes`] for the batch's instruction set.
-    enabled: bool,
     statics: Vec<Member<'p, N_STATIC>>,
     lags: Vec<Member<'p, N_LAG>>,
 }
@@ -46,20 +45,18 @@ struct Member<'p, const N: usize> {
 }
 
 impl<'p> JointRuns<'p> {
-    /// None yet, for the lanes of `isa`.
-    pub(super) fn new(isa: Isa) -> Self {
+    /// None yet.
+    pub(super) fn new() -> Self {
         JointRuns {
-            enabled: joint_on_lanes(isa),
             statics: Vec::new(),
             lags: Vec::new(),
         }
     }
 
     /// Takes `p` (valid, with a Rosenbrock method and no wall-clock budget)
-    /// when its profile is coupled and the joint system goes on these
-    /// lanes; None leaves it to the caller.
+    /// when its profile is coupled; None leaves it to the caller.
     pub(super) fn take(&mut self, p: &'p Params) -> Option<JointSlot> {
-        if !self.enabled || !p.resolved_options().coupled {
+        if !p.resolved_options().coupled {
             return None;
         }
         if p.has_spool_lag() {
