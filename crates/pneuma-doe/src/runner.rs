@@ -199,6 +199,21 @@ pub fn run_ordered_as_sweep<E>(
     way: SweepWay,
     sink: impl FnMut(RunRecord) -> Result<(), E>,
 ) -> Result<(), E> {
+    run_ordered_as_sweep_mapped(study, todo, spec_of, way, |rec| rec, sink)
+}
+
+/// [`run_ordered_as_sweep`], each record first turned by `map` on the
+/// thread that made it, and `sink` given what `map` made, in run order.
+/// What a sink does to every record (format its runs.csv rows) belongs in
+/// `map`: the sink is one thread, the maps run on all of them.
+pub fn run_ordered_as_sweep_mapped<T: Send, E>(
+    study: &Study,
+    todo: std::ops::Range<usize>,
+    spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
+    way: SweepWay,
+    map: impl Fn(RunRecord) -> T + Sync,
+    sink: impl FnMut(T) -> Result<(), E>,
+) -> Result<(), E> {
     let cache = way
         .reuse
         .then(|| planned_cache(study, todo.clone(), &spec_of, DEFAULT_REUSE_BUDGET));
@@ -209,9 +224,9 @@ pub fn run_ordered_as_sweep<E>(
         Some(lanes_pay_off(&p, isa))
     };
     if way.lanes && pays_off() == Some(true) {
-        run_ordered_lanes(study, todo, spec_of, cache.as_ref(), isa, sink)
+        lanes_mapped(study, todo, spec_of, cache.as_ref(), isa, map, sink)
     } else {
-        run_ordered_with(study, todo, spec_of, cache.as_ref(), sink)
+        one_by_one_mapped(study, todo, spec_of, cache.as_ref(), map, sink)
     }
 }
 
@@ -235,15 +250,29 @@ pub fn run_ordered_with<E>(
     todo: std::ops::Range<usize>,
     spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
     cache: Option<&AxisCache>,
-    mut sink: impl FnMut(RunRecord) -> Result<(), E>,
+    sink: impl FnMut(RunRecord) -> Result<(), E>,
+) -> Result<(), E> {
+    one_by_one_mapped(study, todo, spec_of, cache, |rec| rec, sink)
+}
+
+/// [`run_ordered_with`], each record turned by `map` on its thread.
+fn one_by_one_mapped<T: Send, E>(
+    study: &Study,
+    todo: std::ops::Range<usize>,
+    spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
+    cache: Option<&AxisCache>,
+    map: impl Fn(RunRecord) -> T + Sync,
+    mut sink: impl FnMut(T) -> Result<(), E>,
 ) -> Result<(), E> {
     run_indexed(
         todo,
-        |run| match spec_of(run) {
-            Some(spec) => run_one_with(study, &spec, cache),
-            None => unknown_run(study, run),
+        |run| {
+            map(match spec_of(run) {
+                Some(spec) => run_one_with(study, &spec, cache),
+                None => unknown_run(study, run),
+            })
         },
-        |_, rec| sink(rec),
+        |_, t| sink(t),
     )
 }
 
@@ -272,7 +301,20 @@ pub fn run_ordered_lanes<E>(
     spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
     cache: Option<&AxisCache>,
     isa: Isa,
-    mut sink: impl FnMut(RunRecord) -> Result<(), E>,
+    sink: impl FnMut(RunRecord) -> Result<(), E>,
+) -> Result<(), E> {
+    lanes_mapped(study, todo, spec_of, cache, isa, |rec| rec, sink)
+}
+
+/// [`run_ordered_lanes`], each record turned by `map` on its thread.
+fn lanes_mapped<T: Send, E>(
+    study: &Study,
+    todo: std::ops::Range<usize>,
+    spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
+    cache: Option<&AxisCache>,
+    isa: Isa,
+    map: impl Fn(RunRecord) -> T + Sync,
+    mut sink: impl FnMut(T) -> Result<(), E>,
 ) -> Result<(), E> {
     let (start, end) = (todo.start, todo.end);
     let batches = todo.len().div_ceil(LANE_BATCH);
@@ -286,9 +328,10 @@ pub fn run_ordered_lanes<E>(
         |b| {
             let first = start + b * LANE_BATCH;
             let runs = first..(first + LANE_BATCH).min(end);
-            run_batch(study, runs, &spec_of, cache, isa)
+            let records = run_batch(study, runs, &spec_of, cache, isa);
+            records.into_iter().map(&map).collect::<Vec<T>>()
         },
-        |_, records| records.into_iter().try_for_each(&mut sink),
+        |_, mapped| mapped.into_iter().try_for_each(&mut sink),
     )
 }
 
