@@ -303,10 +303,21 @@ pub fn cells(study: &Study, rec: &RunRecord) -> Vec<Vec<Cell>> {
         .collect()
 }
 
+/// The runs.csv text of one run: its [`rows`], CSV-quoted as the header
+/// is, each ending in a newline. Made where the run was simulated, so the
+/// one thread that writes runs.csv in run order only copies bytes.
+pub(crate) fn run_text(study: &Study, rec: &RunRecord) -> io::Result<Vec<u8>> {
+    let mut out = csv::WriterBuilder::new().from_writer(Vec::with_capacity(512));
+    for row in rows(study, rec) {
+        out.write_record(&row)?;
+    }
+    out.into_inner().map_err(|e| e.into_error())
+}
+
 /// Appends complete runs to runs.csv, flushing after each.
 pub(crate) struct RunWriter {
     path: PathBuf,
-    out: csv::Writer<BufWriter<File>>,
+    out: BufWriter<File>,
     /// Runs written since the last fsync.
     unsynced: usize,
 }
@@ -331,9 +342,11 @@ impl RunWriter {
             }
             None => File::create(path).map_err(io_err(path))?,
         };
-        let mut out = csv::WriterBuilder::new().from_writer(BufWriter::new(file));
+        let mut out = BufWriter::new(file);
         if keep_bytes.is_none() {
-            out.write_record(header(study))
+            let mut head = csv::WriterBuilder::new().from_writer(&mut out);
+            head.write_record(header(study))
+                .and_then(|()| head.flush().map_err(Into::into))
                 .map_err(|e| StoreError::Io {
                     path: path.display().to_string(),
                     source: e.into(),
@@ -346,19 +359,13 @@ impl RunWriter {
         })
     }
 
-    /// Writes one run and flushes it to the file.
-    pub fn write(&mut self, study: &Study, rec: &RunRecord) -> Result<(), StoreError> {
-        let p = self.path.display().to_string();
-        for row in rows(study, rec) {
-            self.out.write_record(&row).map_err(|e| StoreError::Io {
-                path: p.clone(),
-                source: e.into(),
-            })?;
-        }
-        self.out.flush().map_err(|e| StoreError::Io {
-            path: p.clone(),
-            source: e,
-        })?;
+    /// Writes one run's rows, made by [`run_text`], and flushes them to
+    /// the file.
+    pub fn write(&mut self, rows: &[u8]) -> Result<(), StoreError> {
+        self.out
+            .write_all(rows)
+            .and_then(|()| self.out.flush())
+            .map_err(io_err(&self.path))?;
         self.unsynced += 1;
         if self.unsynced >= crate::record_log::SYNC_EVERY {
             self.sync()?;
@@ -371,7 +378,6 @@ impl RunWriter {
     pub fn sync(&mut self) -> Result<(), StoreError> {
         self.unsynced = 0;
         self.out
-            .get_ref()
             .get_ref()
             .sync_data()
             .map_err(io_err(&self.path))

@@ -10,7 +10,7 @@ mod result;
 use crate::analysis::{AnalysisError, SnType};
 use crate::design;
 use crate::outcome::{Outcomes, SimOutcome};
-use crate::runner::{run_ordered_as_sweep, RunRecord, SweepWay};
+use crate::runner::{run_ordered_as_sweep_mapped, RunRecord, SweepWay};
 use crate::store::{self, RunWriter, StoreError};
 use crate::study::Study;
 use crate::taguchi::{analyze_with, Analysis, AnalyzeOptions};
@@ -157,8 +157,17 @@ pub fn sweep(
     progress(finished, total);
     let todo = resumed_runs + 1..total + 1;
     let spec_of = |r| study.run_spec(r);
-    let sink = |rec: RunRecord| -> Result<(), StoreError> {
-        writer.write(study, &rec)?;
+    // Each run's rows are made on the thread that simulated it.
+    let text = |rec: RunRecord| {
+        let rows = store::run_text(study, &rec);
+        (rec, rows)
+    };
+    let sink = |(rec, rows): (RunRecord, std::io::Result<Vec<u8>>)| -> Result<(), StoreError> {
+        let rows = rows.map_err(|source| StoreError::Io {
+            path: runs_path.display().to_string(),
+            source,
+        })?;
+        writer.write(&rows)?;
         outcomes.push(study, &rec);
         finished += 1;
         progress(finished, total);
@@ -168,7 +177,7 @@ pub fn sweep(
         reuse: options.reuse,
         lanes: options.lanes,
     };
-    run_ordered_as_sweep(study, todo, spec_of, way, sink)?;
+    run_ordered_as_sweep_mapped(study, todo, spec_of, way, text, sink)?;
     writer.sync()?;
     finish_with_grid(study, outcomes, resumed_runs, grid.as_ref(), options.reuse)
 }
