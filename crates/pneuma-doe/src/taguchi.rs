@@ -255,27 +255,20 @@ impl Anovas {
         means: &[f64],
         notes: &mut Vec<String>,
     ) -> Anovas {
-        let regression_on_means = keep(
-            notes,
-            "regression ANOVA on means",
-            regression_anova(sub, factors, means),
-        );
-        let regression_on_sn = keep(
-            notes,
-            "regression ANOVA on S/N",
-            regression_anova(sub, factors, sn),
-        );
+        // The four are independent (each its own fits): two threads take
+        // one response each, means and S/N, whose notes keep this order.
         let pooling = Pooling::SmallestIfNoError(1);
-        let categorical_on_means = keep(
-            notes,
-            "categorical ANOVA on means",
-            categorical_anova(sub, factors, means, &pooling),
-        );
-        let categorical_on_sn = keep(
-            notes,
-            "categorical ANOVA on S/N",
-            categorical_anova(sub, factors, sn, &pooling),
-        );
+        let both = |y: &[f64]| {
+            (
+                regression_anova(sub, factors, y),
+                categorical_anova(sub, factors, y, &pooling),
+            )
+        };
+        let ((reg_means, cat_means), (reg_sn, cat_sn)) = rayon::join(|| both(means), || both(sn));
+        let regression_on_means = keep(notes, "regression ANOVA on means", reg_means);
+        let regression_on_sn = keep(notes, "regression ANOVA on S/N", reg_sn);
+        let categorical_on_means = keep(notes, "categorical ANOVA on means", cat_means);
+        let categorical_on_sn = keep(notes, "categorical ANOVA on S/N", cat_sn);
         Anovas {
             regression_on_means,
             regression_on_sn,
