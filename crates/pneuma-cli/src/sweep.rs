@@ -5,10 +5,10 @@ use crate::exit::{Failure, OrFail};
 use crate::many_run::{prepare_out, ManyRunArgs};
 use crate::progress::Progress;
 use anyhow::Context;
-use pneuma_doe::files::write_atomic;
+use pneuma_doe::files::stage;
 use pneuma_doe::report::write_report;
 use pneuma_doe::study::Study;
-use pneuma_doe::sweep::{sweep, write_analysis, SweepOptions};
+use pneuma_doe::sweep::{stage_analysis, sweep, SweepOptions};
 use pneuma_doe::trajectories::run_trajectories;
 use std::io::Write;
 use std::path::PathBuf;
@@ -70,13 +70,22 @@ pub fn run(args: SweepArgs) -> Result<(), Failure> {
         Failure::from_doe(e, input)
     })?;
     bar.finish();
-    write_analysis(&out_dir.join("analysis.json"), &result).or_run()?;
-    // Streamed: a large grid's per-run tables are never one string.
-    write_atomic(&out_dir.join("report.md"), |w| {
-        write_report(w, &study, &result)
-    })
-    .context("writing report.md")
-    .or_run()?;
+    // Both files at once (on two threads when there are two), each one's
+    // fsync overlapping the other's writing; put in place in this order.
+    let (analysis, report) = rayon::join(
+        || stage_analysis(&out_dir.join("analysis.json"), &result),
+        // Streamed: a large grid's per-run tables are never one string.
+        || {
+            stage(&out_dir.join("report.md"), |w| {
+                write_report(w, &study, &result)
+            })
+        },
+    );
+    analysis.or_run()?.commit().or_run()?;
+    report
+        .and_then(|r| r.commit())
+        .context("writing report.md")
+        .or_run()?;
     if !args.no_plots {
         crate::plot::main_effects(&out_dir.join("main_effects.svg"), &result)
             .context("writing main_effects.svg")

@@ -97,18 +97,106 @@ pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut io::BufWriter<File>) -> io::Result<()>,
 ) -> Result<(), FilesError> {
+    stage(path, write)?.commit()
+}
+
+/// The first half of [`write_atomic`]: the file written to its temporary
+/// file beside `path`, whose fsync runs on a thread of its own (the disk's
+/// wait overlaps whatever the caller does next: the next file, the
+/// analysis). [`Staged::commit`] waits for it and renames the file over
+/// `path`; dropped uncommitted, the temporary file is removed.
+pub fn stage(
+    path: &Path,
+    write: impl FnOnce(&mut io::BufWriter<File>) -> io::Result<()>,
+) -> Result<Staged, FilesError> {
     let tmp = temp_path(path);
-    let result = (|| {
+    let written = (|| {
         let mut out = io::BufWriter::new(File::create(&tmp)?);
         write(&mut out)?;
-        let file = out.into_inner().map_err(io::IntoInnerError::into_error)?;
-        file.sync_all()?;
-        std::fs::rename(&tmp, path)
+        out.into_inner().map_err(io::IntoInnerError::into_error)
     })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    let mut staged = Staged {
+        tmp,
+        path: path.to_path_buf(),
+        sync: None,
+    };
+    match written {
+        Ok(file) => {
+            staged.sync = Some(sync_in_background(file, File::sync_all));
+            Ok(staged)
+        }
+        Err(e) => Err(io_at(path)(e)),
     }
-    result.map_err(io_at(path))
+}
+
+/// Runs `sync` (fsync or fdatasync) of `file` on a thread of its own, or
+/// here when no thread can be started.
+pub(crate) fn sync_in_background(file: File, sync: fn(&File) -> io::Result<()>) -> Syncing {
+    let file = std::sync::Arc::new(file);
+    let theirs = std::sync::Arc::clone(&file);
+    let spawned = std::thread::Builder::new()
+        .name("pneuma-fsync".into())
+        .spawn(move || sync(&theirs));
+    match spawned {
+        Ok(handle) => Syncing::Running(handle),
+        Err(_) => Syncing::Done(sync(&file)),
+    }
+}
+
+/// An fsync under way ([`sync_in_background`]), or its result.
+pub(crate) enum Syncing {
+    /// On its own thread.
+    Running(std::thread::JoinHandle<io::Result<()>>),
+    /// Done (here, when no thread could be started).
+    Done(io::Result<()>),
+}
+
+impl Syncing {
+    /// Whether the sync has ended (then [`wait`](Self::wait) does not wait).
+    pub(crate) fn is_finished(&self) -> bool {
+        match self {
+            Syncing::Running(handle) => handle.is_finished(),
+            Syncing::Done(_) => true,
+        }
+    }
+
+    /// Waits for the sync and gives its result.
+    pub(crate) fn wait(self) -> io::Result<()> {
+        match self {
+            Syncing::Running(handle) => handle
+                .join()
+                .unwrap_or_else(|_| Err(io::Error::other("the fsync thread panicked"))),
+            Syncing::Done(result) => result,
+        }
+    }
+}
+
+/// A file written by [`stage`], its fsync under way.
+pub struct Staged {
+    tmp: PathBuf,
+    path: PathBuf,
+    sync: Option<Syncing>,
+}
+
+impl Staged {
+    /// Waits for the fsync, then renames the file over its target.
+    pub fn commit(mut self) -> Result<(), FilesError> {
+        let synced = self.sync.take().map_or(Ok(()), Syncing::wait);
+        let result = synced.and_then(|()| std::fs::rename(&self.tmp, &self.path));
+        if result.is_ok() {
+            // Nothing left to remove.
+            self.tmp = PathBuf::new();
+        }
+        result.map_err(io_at(&self.path))
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.tmp.as_os_str().is_empty() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
 }
 
 fn temp_path(path: &Path) -> PathBuf {

@@ -2,6 +2,7 @@
 //! `--resume` (a torn last line from a hard kill is dropped), and the copy
 //! of the study that a resume must match.
 
+use crate::files::{sync_in_background, Staged, Syncing};
 use crate::responses::{response, run_sn};
 use crate::runner::{RunRecord, SimRecord, Status};
 use crate::study::Study;
@@ -315,72 +316,155 @@ pub(crate) fn run_text(study: &Study, rec: &RunRecord) -> io::Result<Vec<u8>> {
 }
 
 /// Appends complete runs to runs.csv, flushing after each.
+///
+/// The study copy comes first: runs.csv is opened (created, or truncated
+/// to its complete runs) only once the copy is in place, so a resume
+/// never finds runs without the study they were made by. The copy's fsync
+/// overlaps the sweep's start; runs.csv is opened at its first run.
 pub(crate) struct RunWriter {
     path: PathBuf,
-    out: BufWriter<File>,
-    /// Runs written since the last fsync.
+    /// runs.csv once opened.
+    out: Option<BufWriter<File>>,
+    /// How to open it, until it is.
+    opening: Option<Opening>,
+    /// Runs written since the last fsync began.
     unsynced: usize,
+    /// The last fdatasync begun, on a thread of its own: the sink goes on
+    /// writing meanwhile (it covers whole runs, those written before it).
+    syncing: Option<Syncing>,
+}
+
+/// What opening runs.csv waits for, and how it opens.
+struct Opening {
+    /// The study copy, its fsync under way.
+    copy: Staged,
+    /// Where it goes.
+    copy_path: PathBuf,
+    /// The complete runs' bytes to keep (a resume), or None: a new file.
+    keep_bytes: Option<u64>,
+    /// The header line of a new file.
+    header: Vec<u8>,
 }
 
 impl RunWriter {
-    /// Creates runs.csv (with its header) or, on resume, appends to it after
-    /// truncating it to `keep_bytes` (the complete runs already there).
-    pub fn open(path: &Path, study: &Study, keep_bytes: Option<u64>) -> Result<Self, StoreError> {
-        let file = match keep_bytes {
+    /// A writer that puts `copy` in place, then creates runs.csv (with its
+    /// header) or, on resume, appends to it after truncating it to
+    /// `keep_bytes` (the complete runs already there), at its first run.
+    pub fn new(
+        path: &Path,
+        study: &Study,
+        (copy, copy_path): (Staged, &Path),
+        keep_bytes: Option<u64>,
+    ) -> Result<Self, StoreError> {
+        let mut head = csv::WriterBuilder::new().from_writer(Vec::new());
+        head.write_record(header(study))
+            .map_err(|e| io_err(path)(e.into()))?;
+        let header = head
+            .into_inner()
+            .map_err(|e| io_err(path)(e.into_error()))?;
+        Ok(RunWriter {
+            path: path.to_path_buf(),
+            out: None,
+            opening: Some(Opening {
+                copy,
+                copy_path: copy_path.to_path_buf(),
+                keep_bytes,
+                header,
+            }),
+            unsynced: 0,
+            syncing: None,
+        })
+    }
+
+    /// runs.csv, opened at the first call (see [`RunWriter`]).
+    fn file(&mut self) -> Result<&mut BufWriter<File>, StoreError> {
+        if let Some(opening) = self.opening.take() {
+            self.out = Some(opening.open(&self.path)?);
+        }
+        let not_open = || io_err(&self.path)(io::Error::other("could not be opened"));
+        self.out.as_mut().ok_or_else(not_open)
+    }
+
+    /// Writes one run's rows, made by [`run_text`], and flushes them to
+    /// the file.
+    pub fn write(&mut self, rows: &[u8]) -> Result<(), StoreError> {
+        let out = self.file()?;
+        let written = out.write_all(rows).and_then(|()| out.flush());
+        written.map_err(io_err(&self.path))?;
+        self.unsynced += 1;
+        if self.unsynced >= crate::record_log::SYNC_EVERY {
+            self.begin_sync()?;
+        }
+        Ok(())
+    }
+
+    /// Begins an fdatasync of the runs written so far (every
+    /// [`crate::record_log::SYNC_EVERY`] runs), unless the one before is
+    /// still under way: then the next run tries again.
+    fn begin_sync(&mut self) -> Result<(), StoreError> {
+        if self.syncing.as_ref().is_some_and(|s| !s.is_finished()) {
+            return Ok(());
+        }
+        self.wait_for_sync()?;
+        let file = self.file()?.get_ref().try_clone();
+        let file = file.map_err(io_err(&self.path))?;
+        self.syncing = Some(sync_in_background(file, File::sync_data));
+        self.unsynced = 0;
+        Ok(())
+    }
+
+    /// Waits for the fdatasync under way, if any, and gives its error.
+    fn wait_for_sync(&mut self) -> Result<(), StoreError> {
+        match self.syncing.take() {
+            Some(s) => s.wait().map_err(io_err(&self.path)),
+            None => Ok(()),
+        }
+    }
+
+    /// Closes runs.csv after its last run: the fdatasync of everything
+    /// written runs on a thread of its own while the caller goes on (the
+    /// analysis); the sweep is done when [`Syncing::wait`] says so.
+    pub fn finish(mut self) -> Result<Syncing, StoreError> {
+        self.wait_for_sync()?;
+        self.file()?;
+        let Some(out) = self.out.take() else {
+            return Err(io_err(&self.path)(io::Error::other("could not be opened")));
+        };
+        let file = out
+            .into_inner()
+            .map_err(|e| io_err(&self.path)(e.into_error()))?;
+        Ok(sync_in_background(file, File::sync_data))
+    }
+}
+
+impl Opening {
+    /// Puts the study copy in place, then opens runs.csv.
+    fn open(self, path: &Path) -> Result<BufWriter<File>, StoreError> {
+        self.copy.commit().map_err(|e| StoreError::Io {
+            path: self.copy_path.display().to_string(),
+            source: io::Error::other(e.to_string()),
+        })?;
+        let file = match self.keep_bytes {
             Some(n) => {
                 let f = OpenOptions::new()
                     .write(true)
                     .open(path)
                     .map_err(io_err(path))?;
                 f.set_len(n).map_err(io_err(path))?;
-                let mut f = OpenOptions::new()
+                OpenOptions::new()
                     .append(true)
                     .open(path)
-                    .map_err(io_err(path))?;
-                f.flush().map_err(io_err(path))?;
-                f
+                    .map_err(io_err(path))?
             }
             None => File::create(path).map_err(io_err(path))?,
         };
         let mut out = BufWriter::new(file);
-        if keep_bytes.is_none() {
-            let mut head = csv::WriterBuilder::new().from_writer(&mut out);
-            head.write_record(header(study))
-                .and_then(|()| head.flush().map_err(Into::into))
-                .map_err(|e| StoreError::Io {
-                    path: path.display().to_string(),
-                    source: e.into(),
-                })?;
+        if self.keep_bytes.is_none() {
+            out.write_all(&self.header)
+                .and_then(|()| out.flush())
+                .map_err(io_err(path))?;
         }
-        Ok(RunWriter {
-            path: path.to_path_buf(),
-            out,
-            unsynced: 0,
-        })
-    }
-
-    /// Writes one run's rows, made by [`run_text`], and flushes them to
-    /// the file.
-    pub fn write(&mut self, rows: &[u8]) -> Result<(), StoreError> {
-        self.out
-            .write_all(rows)
-            .and_then(|()| self.out.flush())
-            .map_err(io_err(&self.path))?;
-        self.unsynced += 1;
-        if self.unsynced >= crate::record_log::SYNC_EVERY {
-            self.sync()?;
-        }
-        Ok(())
-    }
-
-    /// fsyncs what was written (every [`crate::record_log::SYNC_EVERY`]
-    /// runs, and at the end of a sweep).
-    pub fn sync(&mut self) -> Result<(), StoreError> {
-        self.unsynced = 0;
-        self.out
-            .get_ref()
-            .sync_data()
-            .map_err(io_err(&self.path))
+        Ok(out)
     }
 }
 
@@ -655,10 +739,11 @@ fn study_copy_text(study: &Study) -> String {
     text
 }
 
-/// Writes the study copy that a later `--resume` compares against.
-pub(crate) fn write_study_copy(path: &Path, study: &Study) -> Result<(), StoreError> {
+/// Writes the study copy that a later `--resume` compares against, up to
+/// its fsync (under way); [`RunWriter`] puts it in place.
+pub(crate) fn stage_study_copy(path: &Path, study: &Study) -> Result<Staged, StoreError> {
     let text = study_copy_text(study);
-    crate::files::write_atomic(path, |w| w.write_all(text.as_bytes())).map_err(|e| StoreError::Io {
+    crate::files::stage(path, |w| w.write_all(text.as_bytes())).map_err(|e| StoreError::Io {
         path: path.display().to_string(),
         source: io::Error::other(e.to_string()),
     })

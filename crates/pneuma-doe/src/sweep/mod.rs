@@ -149,9 +149,9 @@ pub fn sweep(
     } else {
         None
     };
-    store::write_study_copy(&copy_path, study)?;
+    let copy = store::stage_study_copy(&copy_path, study)?;
     let resumed_runs = outcomes.runs();
-    let mut writer = RunWriter::open(&runs_path, study, keep)?;
+    let mut writer = RunWriter::new(&runs_path, study, (copy, &copy_path), keep)?;
     let total = study.run_count();
     let mut finished = resumed_runs;
     progress(finished, total);
@@ -178,8 +178,15 @@ pub fn sweep(
         lanes: options.lanes,
     };
     run_ordered_as_sweep_mapped(study, todo, spec_of, way, text, sink)?;
-    writer.sync()?;
-    finish_with_grid(study, outcomes, resumed_runs, grid.as_ref(), options.reuse)
+    // runs.csv's last fdatasync overlaps the analysis; the sweep returns
+    // once both are done.
+    let synced = writer.finish()?;
+    let result = finish_with_grid(study, outcomes, resumed_runs, grid.as_ref(), options.reuse);
+    synced.wait().map_err(|source| StoreError::Io {
+        path: runs_path.display().to_string(),
+        source,
+    })?;
+    result
 }
 
 /// Reads back the complete runs of `runs_path` into `outcomes` (verified
@@ -360,13 +367,28 @@ fn explain_run_sn(study: &Study, outcomes: &Outcomes, e: AnalysisError) -> Sweep
 
 /// Writes analysis.json (streamed: no copy of it is held in memory).
 pub fn write_analysis(path: &Path, result: &SweepResult) -> Result<(), StoreError> {
+    stage_analysis(path, result)?
+        .commit()
+        .map_err(|e| io_error(path, e))
+}
+
+/// [`write_analysis`] up to its fsync, which goes on meanwhile
+/// ([`crate::files::stage`]); [`Staged::commit`](crate::files::Staged::commit) puts it in place.
+pub fn stage_analysis(
+    path: &Path,
+    result: &SweepResult,
+) -> Result<crate::files::Staged, StoreError> {
     use std::io::Write;
-    crate::files::write_atomic(path, |out| {
+    crate::files::stage(path, |out| {
         serde_json::to_writer_pretty(&mut *out, result)?;
         out.write_all(b"\n")
     })
-    .map_err(|e| StoreError::Io {
+    .map_err(|e| io_error(path, e))
+}
+
+fn io_error(path: &Path, e: crate::files::FilesError) -> StoreError {
+    StoreError::Io {
         path: path.display().to_string(),
         source: std::io::Error::other(e.to_string()),
-    })
+    }
 }
