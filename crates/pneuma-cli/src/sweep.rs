@@ -50,8 +50,9 @@ const OUTPUTS: [&str; 6] = [
 ];
 
 pub fn run(args: SweepArgs) -> Result<(), Failure> {
-    let study = Study::from_file(&args.study).or_input()?;
+    // The pool first: reading a study validates its runs on it.
     crate::threads::setup(args.many.threads)?;
+    let study = Study::from_file(&args.study).or_input()?;
     let out_dir = args.many.out_dir(study.name());
     let mut inputs = vec![args.study.as_path()];
     let design_path = study.design_file();

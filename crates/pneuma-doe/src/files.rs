@@ -179,6 +179,11 @@ pub struct Staged {
 }
 
 impl Staged {
+    /// Whether its fsync has ended ([`commit`](Self::commit) then does not wait).
+    pub fn is_synced(&self) -> bool {
+        self.sync.as_ref().is_none_or(Syncing::is_finished)
+    }
+
     /// Waits for the fsync, then renames the file over its target.
     pub fn commit(mut self) -> Result<(), FilesError> {
         let synced = self.sync.take().map_or(Ok(()), Syncing::wait);

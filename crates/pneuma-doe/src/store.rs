@@ -320,7 +320,9 @@ pub(crate) fn run_text(study: &Study, rec: &RunRecord) -> io::Result<Vec<u8>> {
 /// The study copy comes first: runs.csv is opened (created, or truncated
 /// to its complete runs) only once the copy is in place, so a resume
 /// never finds runs without the study they were made by. The copy's fsync
-/// overlaps the sweep's start; runs.csv is opened at its first run.
+/// overlaps the sweep's start: the runs that finish before it do wait in
+/// memory (at most [`crate::record_log::SYNC_EVERY`], as many as an fsync
+/// may leave behind later), and go to runs.csv as soon as it is opened.
 pub(crate) struct RunWriter {
     path: PathBuf,
     /// runs.csv once opened.
@@ -344,6 +346,8 @@ struct Opening {
     keep_bytes: Option<u64>,
     /// The header line of a new file.
     header: Vec<u8>,
+    /// The rows of the runs done before the copy's fsync.
+    early: Vec<u8>,
 }
 
 impl RunWriter {
@@ -370,6 +374,7 @@ impl RunWriter {
                 copy_path: copy_path.to_path_buf(),
                 keep_bytes,
                 header,
+                early: Vec::new(),
             }),
             unsynced: 0,
             syncing: None,
@@ -388,10 +393,16 @@ impl RunWriter {
     /// Writes one run's rows, made by [`run_text`], and flushes them to
     /// the file.
     pub fn write(&mut self, rows: &[u8]) -> Result<(), StoreError> {
+        self.unsynced += 1;
+        if let Some(o) = &mut self.opening {
+            if !o.copy.is_synced() && self.unsynced < crate::record_log::SYNC_EVERY {
+                o.early.extend_from_slice(rows);
+                return Ok(());
+            }
+        }
         let out = self.file()?;
         let written = out.write_all(rows).and_then(|()| out.flush());
         written.map_err(io_err(&self.path))?;
-        self.unsynced += 1;
         if self.unsynced >= crate::record_log::SYNC_EVERY {
             self.begin_sync()?;
         }
@@ -438,7 +449,8 @@ impl RunWriter {
 }
 
 impl Opening {
-    /// Puts the study copy in place, then opens runs.csv.
+    /// Puts the study copy in place, then opens runs.csv and writes the
+    /// early rows.
     fn open(self, path: &Path) -> Result<BufWriter<File>, StoreError> {
         self.copy.commit().map_err(|e| StoreError::Io {
             path: self.copy_path.display().to_string(),
@@ -459,11 +471,14 @@ impl Opening {
             None => File::create(path).map_err(io_err(path))?,
         };
         let mut out = BufWriter::new(file);
-        if self.keep_bytes.is_none() {
-            out.write_all(&self.header)
-                .and_then(|()| out.flush())
-                .map_err(io_err(path))?;
-        }
+        let header: &[u8] = match self.keep_bytes {
+            Some(_) => &[],
+            None => &self.header,
+        };
+        out.write_all(header)
+            .and_then(|()| out.write_all(&self.early))
+            .and_then(|()| out.flush())
+            .map_err(io_err(path))?;
         Ok(out)
     }
 }

@@ -24,6 +24,7 @@ use build::{
 };
 use pneuma_core::config::ConfigError;
 use pneuma_core::Params;
+use rayon::prelude::*;
 use toml::{Table, Value};
 
 /// One parameter setting: a key path and its value.
@@ -82,6 +83,15 @@ pub(super) fn bad(
     ConfigError::invalid(key, value, reason)
 }
 
+/// How a study's runs are validated: on this thread, or on the current
+/// rayon pool (a large grid's runs are most of the time a study takes to
+/// read, and the CLI reads it before anything else can run).
+#[derive(Clone, Copy)]
+enum Runs {
+    OneByOne,
+    InParallel,
+}
+
 impl Study {
     /// Parses and validates a study from TOML text. `dir` resolves a csv
     /// design's relative path.
@@ -92,23 +102,38 @@ impl Study {
         Self::from_table(table, dir)
     }
 
-    /// Reads a study file from disk.
+    /// Reads a study file from disk: [`from_toml`](Self::from_toml), each
+    /// run's parameters validated in parallel on the current rayon pool
+    /// (the CLI's, set up before; the first invalid run is reported, as
+    /// by a serial check).
     pub fn from_file(path: &std::path::Path) -> Result<Study, ConfigError> {
         let text = pneuma_core::input_file::read_text(path).map_err(|reason| ConfigError::Io {
             path: path.display().to_string(),
             reason,
         })?;
-        Self::from_toml(&text, path.parent().unwrap_or(std::path::Path::new(".")))
+        let table: Table = text.parse().map_err(|e: toml::de::Error| {
+            ConfigError::Syntax(e.to_string().trim_end().to_string())
+        })?;
+        let dir = path.parent().unwrap_or(std::path::Path::new("."));
+        Self::checked(table, dir, Runs::InParallel)
     }
 
     /// Validates a study given as a key tree (TOML table, Python dict).
     pub fn from_table(table: Table, dir: &std::path::Path) -> Result<Study, ConfigError> {
-        let file: StudyFile = serde_path_to_error::deserialize(Value::Table(table))
-            .map_err(|e| serde_error(e.path().to_string(), e.into_inner().to_string()))?;
-        Self::from_file_struct(file, dir)
+        Self::checked(table, dir, Runs::OneByOne)
     }
 
-    fn from_file_struct(file: StudyFile, dir: &std::path::Path) -> Result<Study, ConfigError> {
+    fn checked(table: Table, dir: &std::path::Path, runs: Runs) -> Result<Study, ConfigError> {
+        let file: StudyFile = serde_path_to_error::deserialize(Value::Table(table))
+            .map_err(|e| serde_error(e.path().to_string(), e.into_inner().to_string()))?;
+        Self::from_file_struct(file, dir, runs)
+    }
+
+    fn from_file_struct(
+        file: StudyFile,
+        dir: &std::path::Path,
+        runs: Runs,
+    ) -> Result<Study, ConfigError> {
         check_study_name(&file.study.name)?;
         let base = validate::base_of(&file)?;
         let lhs = file.study.design.eq_ignore_ascii_case("lhs");
@@ -153,14 +178,22 @@ impl Study {
             base,
         };
         // Every run's parameters must be valid before anything is simulated.
-        for r in study.run_specs() {
-            for c in 0..study.noise_conditions.len() {
-                study
-                    .params(&r, c)
-                    .map_err(|e| prefix_key(e, &format!("run {}", r.run)))?;
-            }
+        let invalid = |r: usize| {
+            let spec = study.run_spec(r)?;
+            (0..study.noise_conditions.len()).find_map(|c| {
+                let e = study.params(&spec, c).err()?;
+                Some(prefix_key(e, &format!("run {r}")))
+            })
+        };
+        let all = 1..=study.run_count();
+        let first_invalid = match runs {
+            Runs::OneByOne => all.into_iter().find_map(invalid),
+            Runs::InParallel => all.into_par_iter().find_map_first(invalid),
+        };
+        match first_invalid {
+            Some(e) => Err(e),
+            None => Ok(study),
         }
-        Ok(study)
     }
 
     /// The csv design's file (None for other designs).
@@ -361,4 +394,45 @@ fn check_analysable(
         })?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    /// A 3 x 3 grid whose runs 4 and 6 have a rod side larger than the
+    /// cap side (valid levels, invalid combinations).
+    const STUDY: &str = r#"
+[study]
+name = "bad-runs"
+design = "full-factorial"
+t_end = 0.05
+[[factor]]
+name = "cap"
+parameters = "cylinder_a.area_cap"
+levels = [49e-5, 20e-5, 49e-5]
+[[factor]]
+name = "rod"
+parameters = "cylinder_a.area_rod"
+levels = [30e-5, 18e-5, 30e-5]
+"#;
+
+    #[test]
+    fn the_first_invalid_run_is_named_whether_runs_are_checked_in_parallel_or_not() {
+        let serial = Study::from_toml(STUDY, Path::new(".")).err().unwrap();
+        let dir = std::env::temp_dir().join(format!("pneuma-bad-runs-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, STUDY).unwrap();
+        for threads in [1, 2, 4] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let parallel = pool.install(|| Study::from_file(&path)).err().unwrap();
+            assert_eq!(parallel.to_string(), serial.to_string(), "{threads}");
+        }
+        assert!(serial.to_string().contains("run 4"), "{serial}");
+    }
 }
