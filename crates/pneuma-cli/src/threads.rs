@@ -28,7 +28,7 @@ fn check(n: usize, what: &str) -> Result<usize, Failure> {
 }
 
 /// Sets up the global pool from `--threads`, else from RAYON_NUM_THREADS,
-/// else one thread per logical CPU.
+/// else one thread per logical CPU; the calling thread is one of them.
 pub fn setup(requested: Option<usize>) -> Result<(), Failure> {
     let n = match requested {
         Some(n) => check(n, "--threads")?,
@@ -42,8 +42,12 @@ pub fn setup(requested: Option<usize>) -> Result<(), Failure> {
             _ => std::thread::available_parallelism().map_or(1, usize::from),
         },
     };
+    // The calling thread is one of the n: the sweep's deliveries, the
+    // study's checks and the analysis run on it beside n - 1 workers, so
+    // no (n+1)-th thread idles and spins for a core the work needs.
     rayon::ThreadPoolBuilder::new()
         .num_threads(n)
+        .use_current_thread()
         .build_global()
         .map_err(|e| Failure::Run(anyhow!("setting up {n} threads: {e}")))
 }
