@@ -156,20 +156,55 @@ pub fn planned_cache(
     spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
     budget: u64,
 ) -> AxisCache {
+    planned(study, todo, spec_of, budget).0
+}
+
+/// At most this many consecutive runs in one of [`planned`]'s groups.
+const MAX_GROUP: usize = 16;
+
+/// [`planned_cache`], and `todo` cut into groups of consecutive runs
+/// that share an axis with the run before them (one simulation a run;
+/// otherwise runs of one): a group goes to one thread, so that two
+/// threads do not both integrate the axis that a new group brings (in a
+/// full factorial, the runs over the fastest factor's levels share the
+/// other cylinder's axis).
+fn planned(
+    study: &Study,
+    todo: std::ops::Range<usize>,
+    spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
+    budget: u64,
+) -> (AxisCache, Vec<std::ops::Range<usize>>) {
     use rayon::prelude::*;
     let conditions = study.noise_conditions.len();
     let spec_of = &spec_of;
-    let hashes: Vec<[u64; 2]> = todo
+    let per_run: Vec<Vec<[u64; 2]>> = todo
+        .clone()
         .into_par_iter()
-        .flat_map_iter(|r| {
+        .map(|r| {
             let spec = spec_of(r);
-            (0..conditions).filter_map(move |c| {
-                let p = study.params(spec.as_ref()?, c).ok()?;
-                lookup_hashes(&p)
-            })
+            (0..conditions)
+                .filter_map(|c| {
+                    let p = study.params(spec.as_ref()?, c).ok()?;
+                    lookup_hashes(&p)
+                })
+                .collect()
         })
         .collect();
-    AxisCache::planned(budget, hashes.into_iter().flatten())
+    let mut groups: Vec<std::ops::Range<usize>> = Vec::new();
+    for (k, r) in todo.enumerate() {
+        let shares = |prev: &[[u64; 2]], this: &[[u64; 2]]| match (prev, this) {
+            ([a], [b]) => a[0] == b[0] || a[1] == b[1],
+            _ => false,
+        };
+        match groups.last_mut() {
+            Some(g) if g.len() < MAX_GROUP && k > 0 && shares(&per_run[k - 1], &per_run[k]) => {
+                g.end = r + 1;
+            }
+            _ => groups.push(r..r + 1),
+        }
+    }
+    let hashes = per_run.into_iter().flatten().flatten();
+    (AxisCache::planned(budget, hashes), groups)
 }
 
 /// How a sweep runs its simulations: sharing identical axis runs, and on
@@ -214,9 +249,13 @@ pub fn run_ordered_as_sweep_mapped<T: Send, E>(
     map: impl Fn(RunRecord) -> T + Sync,
     sink: impl FnMut(T) -> Result<(), E>,
 ) -> Result<(), E> {
-    let cache = way
-        .reuse
-        .then(|| planned_cache(study, todo.clone(), &spec_of, DEFAULT_REUSE_BUDGET));
+    let (cache, groups) = match way.reuse {
+        true => {
+            let (c, g) = planned(study, todo.clone(), &spec_of, DEFAULT_REUSE_BUDGET);
+            (Some(c), Some(g))
+        }
+        false => (None, None),
+    };
     let isa = Isa::preferred();
     let pays_off = || {
         let spec = spec_of(todo.start)?;
@@ -226,8 +265,38 @@ pub fn run_ordered_as_sweep_mapped<T: Send, E>(
     if way.lanes && pays_off() == Some(true) {
         lanes_mapped(study, todo, spec_of, cache.as_ref(), isa, map, sink)
     } else {
-        one_by_one_mapped(study, todo, spec_of, cache.as_ref(), map, sink)
+        match groups {
+            Some(groups) => grouped_mapped(study, &groups, spec_of, cache.as_ref(), map, sink),
+            None => one_by_one_mapped(study, todo, spec_of, cache.as_ref(), map, sink),
+        }
     }
+}
+
+/// [`one_by_one_mapped`], one group of consecutive runs per job.
+fn grouped_mapped<T: Send, E>(
+    study: &Study,
+    groups: &[std::ops::Range<usize>],
+    spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
+    cache: Option<&AxisCache>,
+    map: impl Fn(RunRecord) -> T + Sync,
+    mut sink: impl FnMut(T) -> Result<(), E>,
+) -> Result<(), E> {
+    let per_group = groups.iter().map(|g| g.len()).max().unwrap_or(1);
+    run_indexed_within(
+        0..groups.len(),
+        WAITING_PER_THREAD.div_ceil(per_group),
+        |g| {
+            let runs = groups[g].clone();
+            runs.map(|run| {
+                map(match spec_of(run) {
+                    Some(spec) => run_one_with(study, &spec, cache),
+                    None => unknown_run(study, run),
+                })
+            })
+            .collect::<Vec<T>>()
+        },
+        |_, mapped| mapped.into_iter().try_for_each(&mut sink),
+    )
 }
 
 /// Runs the 1-based runs `todo` of a study in parallel and calls `sink`
