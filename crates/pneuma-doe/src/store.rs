@@ -210,11 +210,6 @@ fn noise_columns(study: &Study) -> usize {
     }
 }
 
-/// Shortest text that reads back to the same f64 (bit for bit).
-fn num(v: Option<f64>) -> String {
-    v.map(|x| format!("{x:?}")).unwrap_or_default()
-}
-
 /// One runs.csv cell before it is written: what the Python columns are
 /// built from, so that no number goes through text on its way there.
 #[derive(Debug, Clone, PartialEq)]
@@ -232,11 +227,22 @@ impl Cell {
     /// The cell as runs.csv writes it (numbers in shortest round-trip
     /// form, so they read back bit for bit).
     pub fn text(&self) -> String {
-        match self {
-            Cell::Whole(n) => n.map(|n| n.to_string()).unwrap_or_default(),
-            Cell::Real(x) => num(*x),
-            Cell::Text(t) => t.clone(),
-        }
+        let mut s = String::new();
+        self.write_text(&mut s);
+        s
+    }
+
+    /// [`text`](Self::text), appended to `s`; a real number as the
+    /// shortest text that reads back to the same f64 (bit for bit).
+    fn write_text(&self, s: &mut String) {
+        use std::fmt::Write as _;
+        // Writing to a String cannot fail.
+        let _ = match self {
+            Cell::Whole(Some(n)) => write!(s, "{n}"),
+            Cell::Real(Some(x)) => write!(s, "{x:?}"),
+            Cell::Text(t) => s.write_str(t),
+            Cell::Whole(None) | Cell::Real(None) => Ok(()),
+        };
     }
 }
 
@@ -309,8 +315,16 @@ pub fn cells(study: &Study, rec: &RunRecord) -> Vec<Vec<Cell>> {
 /// one thread that writes runs.csv in run order only copies bytes.
 pub(crate) fn run_text(study: &Study, rec: &RunRecord) -> io::Result<Vec<u8>> {
     let mut out = csv::WriterBuilder::new().from_writer(Vec::with_capacity(512));
-    for row in rows(study, rec) {
-        out.write_record(&row)?;
+    // Each cell's text in one buffer (not a String per cell: these are made
+    // on every worker at once, and the allocator's locks are shared).
+    let mut text = String::new();
+    for row in cells(study, rec) {
+        for cell in &row {
+            text.clear();
+            cell.write_text(&mut text);
+            out.write_field(&text)?;
+        }
+        out.write_record(None::<&[u8]>)?;
     }
     out.into_inner().map_err(|e| e.into_error())
 }
