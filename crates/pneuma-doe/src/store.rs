@@ -2,6 +2,7 @@
 //! `--resume` (a torn last line from a hard kill is dropped), and the copy
 //! of the study that a resume must match.
 
+use crate::files::{sync_in_background, Staged, Syncing};
 use crate::responses::{response, run_sn};
 use crate::runner::{RunRecord, SimRecord, Status};
 use crate::study::Study;
@@ -209,11 +210,6 @@ fn noise_columns(study: &Study) -> usize {
     }
 }
 
-/// Shortest text that reads back to the same f64 (bit for bit).
-fn num(v: Option<f64>) -> String {
-    v.map(|x| format!("{x:?}")).unwrap_or_default()
-}
-
 /// One runs.csv cell before it is written: what the Python columns are
 /// built from, so that no number goes through text on its way there.
 #[derive(Debug, Clone, PartialEq)]
@@ -231,11 +227,22 @@ impl Cell {
     /// The cell as runs.csv writes it (numbers in shortest round-trip
     /// form, so they read back bit for bit).
     pub fn text(&self) -> String {
-        match self {
-            Cell::Whole(n) => n.map(|n| n.to_string()).unwrap_or_default(),
-            Cell::Real(x) => num(*x),
-            Cell::Text(t) => t.clone(),
-        }
+        let mut s = String::new();
+        self.write_text(&mut s);
+        s
+    }
+
+    /// [`text`](Self::text), appended to `s`; a real number as the
+    /// shortest text that reads back to the same f64 (bit for bit).
+    fn write_text(&self, s: &mut String) {
+        use std::fmt::Write as _;
+        // Writing to a String cannot fail.
+        let _ = match self {
+            Cell::Whole(Some(n)) => write!(s, "{n}"),
+            Cell::Real(Some(x)) => write!(s, "{x:?}"),
+            Cell::Text(t) => s.write_str(t),
+            Cell::Whole(None) | Cell::Real(None) => Ok(()),
+        };
     }
 }
 
@@ -303,78 +310,190 @@ pub fn cells(study: &Study, rec: &RunRecord) -> Vec<Vec<Cell>> {
         .collect()
 }
 
+/// The runs.csv text of one run: its [`rows`], CSV-quoted as the header
+/// is, each ending in a newline. Made where the run was simulated, so the
+/// one thread that writes runs.csv in run order only copies bytes.
+pub(crate) fn run_text(study: &Study, rec: &RunRecord) -> io::Result<Vec<u8>> {
+    let mut out = csv::WriterBuilder::new().from_writer(Vec::with_capacity(512));
+    // Each cell's text in one buffer (not a String per cell: these are made
+    // on every worker at once, and the allocator's locks are shared).
+    let mut text = String::new();
+    for row in cells(study, rec) {
+        for cell in &row {
+            text.clear();
+            cell.write_text(&mut text);
+            out.write_field(&text)?;
+        }
+        out.write_record(None::<&[u8]>)?;
+    }
+    out.into_inner().map_err(|e| e.into_error())
+}
+
 /// Appends complete runs to runs.csv, flushing after each.
+///
+/// The study copy comes first: runs.csv is opened (created, or truncated
+/// to its complete runs) only once the copy is in place, so a resume
+/// never finds runs without the study they were made by. The copy's fsync
+/// overlaps the sweep's start: the runs that finish before it do wait in
+/// memory (at most [`crate::record_log::SYNC_EVERY`], as many as an fsync
+/// may leave behind later), and go to runs.csv as soon as it is opened.
 pub(crate) struct RunWriter {
     path: PathBuf,
-    out: csv::Writer<BufWriter<File>>,
-    /// Runs written since the last fsync.
+    /// runs.csv once opened.
+    out: Option<BufWriter<File>>,
+    /// How to open it, until it is.
+    opening: Option<Opening>,
+    /// Runs written since the last fsync began.
     unsynced: usize,
+    /// The last fdatasync begun, on a thread of its own: the sink goes on
+    /// writing meanwhile (it covers whole runs, those written before it).
+    syncing: Option<Syncing>,
+}
+
+/// What opening runs.csv waits for, and how it opens.
+struct Opening {
+    /// The study copy, its fsync under way.
+    copy: Staged,
+    /// Where it goes.
+    copy_path: PathBuf,
+    /// The complete runs' bytes to keep (a resume), or None: a new file.
+    keep_bytes: Option<u64>,
+    /// The header line of a new file.
+    header: Vec<u8>,
+    /// The rows of the runs done before the copy's fsync.
+    early: Vec<u8>,
 }
 
 impl RunWriter {
-    /// Creates runs.csv (with its header) or, on resume, appends to it after
-    /// truncating it to `keep_bytes` (the complete runs already there).
-    pub fn open(path: &Path, study: &Study, keep_bytes: Option<u64>) -> Result<Self, StoreError> {
-        let file = match keep_bytes {
+    /// A writer that puts `copy` in place, then creates runs.csv (with its
+    /// header) or, on resume, appends to it after truncating it to
+    /// `keep_bytes` (the complete runs already there), at its first run.
+    pub fn new(
+        path: &Path,
+        study: &Study,
+        (copy, copy_path): (Staged, &Path),
+        keep_bytes: Option<u64>,
+    ) -> Result<Self, StoreError> {
+        let mut head = csv::WriterBuilder::new().from_writer(Vec::new());
+        head.write_record(header(study))
+            .map_err(|e| io_err(path)(e.into()))?;
+        let header = head
+            .into_inner()
+            .map_err(|e| io_err(path)(e.into_error()))?;
+        Ok(RunWriter {
+            path: path.to_path_buf(),
+            out: None,
+            opening: Some(Opening {
+                copy,
+                copy_path: copy_path.to_path_buf(),
+                keep_bytes,
+                header,
+                early: Vec::new(),
+            }),
+            unsynced: 0,
+            syncing: None,
+        })
+    }
+
+    /// runs.csv, opened at the first call (see [`RunWriter`]).
+    fn file(&mut self) -> Result<&mut BufWriter<File>, StoreError> {
+        if let Some(opening) = self.opening.take() {
+            self.out = Some(opening.open(&self.path)?);
+        }
+        let not_open = || io_err(&self.path)(io::Error::other("could not be opened"));
+        self.out.as_mut().ok_or_else(not_open)
+    }
+
+    /// Writes one run's rows, made by [`run_text`], and flushes them to
+    /// the file.
+    pub fn write(&mut self, rows: &[u8]) -> Result<(), StoreError> {
+        self.unsynced += 1;
+        if let Some(o) = &mut self.opening {
+            if !o.copy.is_synced() && self.unsynced < crate::record_log::SYNC_EVERY {
+                o.early.extend_from_slice(rows);
+                return Ok(());
+            }
+        }
+        let out = self.file()?;
+        let written = out.write_all(rows).and_then(|()| out.flush());
+        written.map_err(io_err(&self.path))?;
+        if self.unsynced >= crate::record_log::SYNC_EVERY {
+            self.begin_sync()?;
+        }
+        Ok(())
+    }
+
+    /// Begins an fdatasync of the runs written so far (every
+    /// [`crate::record_log::SYNC_EVERY`] runs), unless the one before is
+    /// still under way: then the next run tries again.
+    fn begin_sync(&mut self) -> Result<(), StoreError> {
+        if self.syncing.as_ref().is_some_and(|s| !s.is_finished()) {
+            return Ok(());
+        }
+        self.wait_for_sync()?;
+        let file = self.file()?.get_ref().try_clone();
+        let file = file.map_err(io_err(&self.path))?;
+        self.syncing = Some(sync_in_background(file, File::sync_data));
+        self.unsynced = 0;
+        Ok(())
+    }
+
+    /// Waits for the fdatasync under way, if any, and gives its error.
+    fn wait_for_sync(&mut self) -> Result<(), StoreError> {
+        match self.syncing.take() {
+            Some(s) => s.wait().map_err(io_err(&self.path)),
+            None => Ok(()),
+        }
+    }
+
+    /// Closes runs.csv after its last run: the fdatasync of everything
+    /// written runs on a thread of its own while the caller goes on (the
+    /// analysis); the sweep is done when [`Syncing::wait`] says so.
+    pub fn finish(mut self) -> Result<Syncing, StoreError> {
+        self.wait_for_sync()?;
+        self.file()?;
+        let Some(out) = self.out.take() else {
+            return Err(io_err(&self.path)(io::Error::other("could not be opened")));
+        };
+        let file = out
+            .into_inner()
+            .map_err(|e| io_err(&self.path)(e.into_error()))?;
+        Ok(sync_in_background(file, File::sync_data))
+    }
+}
+
+impl Opening {
+    /// Puts the study copy in place, then opens runs.csv and writes the
+    /// early rows.
+    fn open(self, path: &Path) -> Result<BufWriter<File>, StoreError> {
+        self.copy.commit().map_err(|e| StoreError::Io {
+            path: self.copy_path.display().to_string(),
+            source: io::Error::other(e.to_string()),
+        })?;
+        let file = match self.keep_bytes {
             Some(n) => {
                 let f = OpenOptions::new()
                     .write(true)
                     .open(path)
                     .map_err(io_err(path))?;
                 f.set_len(n).map_err(io_err(path))?;
-                let mut f = OpenOptions::new()
+                OpenOptions::new()
                     .append(true)
                     .open(path)
-                    .map_err(io_err(path))?;
-                f.flush().map_err(io_err(path))?;
-                f
+                    .map_err(io_err(path))?
             }
             None => File::create(path).map_err(io_err(path))?,
         };
-        let mut out = csv::WriterBuilder::new().from_writer(BufWriter::new(file));
-        if keep_bytes.is_none() {
-            out.write_record(header(study))
-                .map_err(|e| StoreError::Io {
-                    path: path.display().to_string(),
-                    source: e.into(),
-                })?;
-        }
-        Ok(RunWriter {
-            path: path.to_path_buf(),
-            out,
-            unsynced: 0,
-        })
-    }
-
-    /// Writes one run and flushes it to the file.
-    pub fn write(&mut self, study: &Study, rec: &RunRecord) -> Result<(), StoreError> {
-        let p = self.path.display().to_string();
-        for row in rows(study, rec) {
-            self.out.write_record(&row).map_err(|e| StoreError::Io {
-                path: p.clone(),
-                source: e.into(),
-            })?;
-        }
-        self.out.flush().map_err(|e| StoreError::Io {
-            path: p.clone(),
-            source: e,
-        })?;
-        self.unsynced += 1;
-        if self.unsynced >= crate::record_log::SYNC_EVERY {
-            self.sync()?;
-        }
-        Ok(())
-    }
-
-    /// fsyncs what was written (every [`crate::record_log::SYNC_EVERY`]
-    /// runs, and at the end of a sweep).
-    pub fn sync(&mut self) -> Result<(), StoreError> {
-        self.unsynced = 0;
-        self.out
-            .get_ref()
-            .get_ref()
-            .sync_data()
-            .map_err(io_err(&self.path))
+        let mut out = BufWriter::new(file);
+        let header: &[u8] = match self.keep_bytes {
+            Some(_) => &[],
+            None => &self.header,
+        };
+        out.write_all(header)
+            .and_then(|()| out.write_all(&self.early))
+            .and_then(|()| out.flush())
+            .map_err(io_err(path))?;
+        Ok(out)
     }
 }
 
@@ -649,10 +768,11 @@ fn study_copy_text(study: &Study) -> String {
     text
 }
 
-/// Writes the study copy that a later `--resume` compares against.
-pub(crate) fn write_study_copy(path: &Path, study: &Study) -> Result<(), StoreError> {
+/// Writes the study copy that a later `--resume` compares against, up to
+/// its fsync (under way); [`RunWriter`] puts it in place.
+pub(crate) fn stage_study_copy(path: &Path, study: &Study) -> Result<Staged, StoreError> {
     let text = study_copy_text(study);
-    crate::files::write_atomic(path, |w| w.write_all(text.as_bytes())).map_err(|e| StoreError::Io {
+    crate::files::stage(path, |w| w.write_all(text.as_bytes())).map_err(|e| StoreError::Io {
         path: path.display().to_string(),
         source: io::Error::other(e.to_string()),
     })
