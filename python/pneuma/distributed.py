@@ -1,14 +1,16 @@
 """Sweeps over a ``dask.distributed`` cluster.
 
 The run numbers of a study are split into chunks; each chunk is one task
-in which a worker runs the Rust engine on those runs. By default the
-chunks keep together the runs that share axis runs (``_pneuma.sweep_plan``:
-on the 6,561 grid, those of one gain and load), since each chunk shares
-only its own axis runs (a cache of the chunk's, planned for its runs). The study travels as
-its TOML text (a few kB) and each worker parses it once (a broadcast
-``client.scatter`` costs more than the text); a chunk's records come back
-packed as bytes (every number as its bits, no text), and the client
-gathers them in run order straight into the Rust analysis, so the result
+in which a worker runs the Rust engine on those runs. By default there is
+one chunk per worker thread, sent to its worker, and the chunks keep
+together the runs that share axis runs (``_pneuma.sweep_plan``: on the
+6,561 grid, those of one gain and load), since each chunk shares only its
+own axis runs (a cache of the chunk's, planned for its runs). The study
+travels as its TOML text (a few kB) and each worker parses it once (a
+broadcast ``client.scatter`` costs more than the text); a chunk's records
+come back packed as bytes (every number as its bits, no text), and the
+client gathers them in run order straight into the Rust analysis (the
+runs.csv columns filled on a second thread beside it), so the result
 equals ``pneuma.sweep(study)`` on one machine.
 
 dask is optional: ``pip install 'pneuma[distributed]'``.
@@ -33,9 +35,11 @@ __all__ = [
     "optimize_chunk",
 ]
 
-#: Chunks per worker thread when ``chunk_size`` is not given: few enough
-#: that per-task overhead is small, enough to even out the workers.
-CHUNKS_PER_THREAD = 2
+#: Chunks per worker thread when ``chunk_size`` is not given. One: each
+#: task is a round trip through the scheduler (a few ms on a warm
+#: LocalCluster), and the plan's chunks cost about the same, so a second
+#: round only adds that trip; each chunk goes to its own worker.
+CHUNKS_PER_THREAD = 1
 
 
 def chunks(runs: Sequence[int], chunk_size: int) -> List[List[int]]:
@@ -79,11 +83,40 @@ def run_chunk(
     return _pneuma.run_chunk_packed(_parsed(study_toml, study_dir), runs, threads, reuse)
 
 
-def default_chunks(study: Study, client: Any) -> List[List[int]]:
+#: Plans made on the client, most recently used last: a plan depends only
+#: on the study and the number of chunks, and takes milliseconds on a
+#: large grid (each run's levels), so a repeated sweep plans once.
+_PLANS: "OrderedDict[Tuple[str, str, int], List[List[int]]]" = OrderedDict()
+
+
+def _plan(study: Study, parts: int) -> List[List[int]]:
+    """``_pneuma.sweep_plan(study, parts)``, made once per study and count."""
+    key = (study.toml, str(study.dir), parts)
+    plan = _PLANS.get(key)
+    if plan is None:
+        plan = _pneuma.sweep_plan(study, parts)
+        _PLANS[key] = plan
+        while len(_PLANS) > _PARSED_KEEP:
+            _PLANS.popitem(last=False)
+    else:
+        _PLANS.move_to_end(key)
+    return [list(part) for part in plan]
+
+
+def default_placed_chunks(study: Study, client: Any) -> List[Tuple[List[int], Optional[str]]]:
     """``CHUNKS_PER_THREAD`` chunks for every worker thread of ``client``,
-    each in run order, those runs together that share axis runs."""
-    threads = sum(client.nthreads().values()) or 1
-    return _pneuma.sweep_plan(study, CHUNKS_PER_THREAD * threads)
+    each in run order, those runs together that share axis runs, each
+    with the worker (address) it is meant for: as many chunks a worker
+    as it has threads, so no worker waits for another's second chunk."""
+    nthreads = client.nthreads()
+    workers = [w for w in sorted(nthreads) for _ in range(CHUNKS_PER_THREAD * nthreads[w])]
+    parts = _plan(study, len(workers) or 1)
+    return [(part, workers[i] if i < len(workers) else None) for i, part in enumerate(parts)]
+
+
+def default_chunks(study: Study, client: Any) -> List[List[int]]:
+    """The chunks of ``default_placed_chunks``, without their workers."""
+    return [part for part, _ in default_placed_chunks(study, client)]
 
 
 def default_chunk_size(runs: int, client: Any) -> int:
@@ -103,8 +136,8 @@ def sweep(
 ) -> SweepResult:
     """Runs ``study`` on the workers of ``client`` (a ``dask.distributed.Client``)
     in chunks of ``chunk_size`` consecutive runs (default:
-    ``default_chunks``, two per worker thread) and analyses the gathered
-    runs.
+    ``default_placed_chunks``, one per worker thread, each sent to its
+    worker) and analyses the gathered runs.
 
     ``threads_per_task`` sizes each task's rayon pool (default: all cores of
     the worker). ``reuse=False`` simulates every axis in full (as
@@ -115,13 +148,23 @@ def sweep(
     if not isinstance(study, Study):
         raise TypeError("study must be a pneuma.Study")
     if chunk_size is None:
-        parts = default_chunks(study, client)
+        placed = default_placed_chunks(study, client)
     else:
-        parts = chunks(study.run_numbers, chunk_size)
+        placed = [(part, None) for part in chunks(study.run_numbers, chunk_size)]
     text, folder = study.toml, str(study.dir)
+    # A placed chunk may still run elsewhere (a worker that left).
     futures = [
-        client.submit(run_chunk, text, folder, part, threads_per_task, reuse, pure=False)
-        for part in parts
+        client.submit(
+            run_chunk,
+            text,
+            folder,
+            part,
+            threads_per_task,
+            reuse,
+            pure=False,
+            **({} if worker is None else {"workers": [worker], "allow_other_workers": True}),
+        )
+        for part, worker in placed
     ]
     # Each chunk is in run order; finish_packed merges them.
     packed = client.gather(futures)

@@ -268,7 +268,9 @@ pub(crate) fn sweep_plan(study: &Study, parts: usize) -> Vec<Vec<usize>> {
 
 /// The analysis of a sweep whose runs were computed elsewhere: `chunks`
 /// are the bytes of `run_chunk_packed`, each in increasing run order,
-/// together covering every run once (merged into run order).
+/// together covering every run once (merged into run order). The
+/// runs.csv columns are filled beside the analysis (`unpack_apart`), not
+/// before it.
 #[pyfunction]
 #[pyo3(signature = (study, chunks, threads=None, check_full=false, reuse=true))]
 pub(crate) fn finish_packed(
@@ -281,11 +283,11 @@ pub(crate) fn finish_packed(
 ) -> PyResult<PySweepResult> {
     let s = study.inner.clone();
     let full = check_full || s.file.study.check_full;
-    let (table, result) = in_pool(py, threads, || {
-        let mut gathered = Gather::new(&s);
+    let (result, table) = in_pool(py, threads, || {
         let chunks: Vec<&[u8]> = chunks.iter().map(|c| &c[..]).collect();
-        gathered.unpack_merged(&chunks)?;
-        finish_gathered(&s, gathered, full, reuse)
+        chunks::unpack_apart(&s, &chunks, |outcomes| -> Result<SweepResult> {
+            Ok(finish(&s, outcomes, 0, full, reuse)?)
+        })
     })?;
     sweep_output(py, table, &result)
 }

@@ -62,11 +62,11 @@ def test_a_worker_parses_a_study_once(root):
     assert_same_runs(pneuma._pneuma.finish_packed(study, [packed]), pneuma.sweep(study))
 
 
-def test_default_chunk_size_gives_two_chunks_per_worker_thread(dask_client):
+def test_default_chunk_size_gives_one_chunk_per_worker_thread(dask_client):
     threads = sum(dask_client.nthreads().values())
     assert threads == 2
-    assert pd_.default_chunk_size(6561, dask_client) == math.ceil(6561 / 4)
-    assert pd_.default_chunk_size(3, dask_client) == 1
+    assert pd_.default_chunk_size(6561, dask_client) == math.ceil(6561 / 2)
+    assert pd_.default_chunk_size(3, dask_client) == 2
 
 
 #: A full factorial with a factor on each axis and the load on both.
@@ -96,12 +96,20 @@ def test_default_chunks_keep_a_shared_level_together_and_gather_in_any_order(
 ):
     study = pneuma.Study.from_toml_text(GRID, str(tmp_path))
     parts = pd_.default_chunks(study, dask_client)
-    # Two load levels (run r has level (r - 1) // 2 % 2), 12 runs, 4 chunks.
+    # Two load levels (run r has level (r - 1) // 2 % 2), 12 runs, a chunk
+    # for each of the two worker threads, each for its own worker.
     load = lambda r: (r - 1) // 2 % 2  # noqa: E731
-    assert parts == [[1, 2, 5, 6, 9, 10][i : i + 3] for i in (0, 3)] + [
-        [3, 4, 7, 8, 11, 12][i : i + 3] for i in (0, 3)
-    ]
+    assert parts == [[1, 2, 5, 6, 9, 10], [3, 4, 7, 8, 11, 12]]
     assert all(len({load(r) for r in p}) == 1 for p in parts)
+    placed = pd_.default_placed_chunks(study, dask_client)
+    assert [p for p, _ in placed] == parts
+    assert [w for _, w in placed] == sorted(dask_client.nthreads())
+    # The plan is made once; a caller changing its copy changes nothing.
+    parts[0].append(99)
+    assert pd_.default_chunks(study, dask_client)[0] == [1, 2, 5, 6, 9, 10]
+    assert pneuma._pneuma.sweep_plan(study, 4) == [
+        [1, 2, 5, 6, 9, 10][i : i + 3] for i in (0, 3)
+    ] + [[3, 4, 7, 8, 11, 12][i : i + 3] for i in (0, 3)]
     # Chunks of several groups are in run order too, and merge back.
     parts = pneuma._pneuma.sweep_plan(study, 3)
     assert parts == [[1, 2, 5, 6], [3, 4, 9, 10], [7, 8, 11, 12]]

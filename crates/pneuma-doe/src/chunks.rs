@@ -236,30 +236,16 @@ pub fn run_packed(study: &Study, runs: &[usize], reuse: bool) -> Result<Vec<u8>,
     failed.map_or(Ok(out), Err)
 }
 
-/// The outcomes (for the analysis) and the runs.csv columns of a sweep,
-/// gathered record by record in run order: from a local run
-/// ([`Gather::push`]) or from packed chunks ([`Gather::unpack`]). No
-/// record is kept once it is in.
-pub struct Gather<'s> {
+/// Checks that records come in run order, each run once, each with the
+/// study's noise conditions.
+struct RunOrder<'s> {
     study: &'s Study,
-    outcomes: Outcomes,
-    columns: Columns,
     last_run: usize,
 }
 
-impl<'s> Gather<'s> {
-    /// Nothing gathered yet.
-    pub fn new(study: &'s Study) -> Gather<'s> {
-        Gather {
-            study,
-            outcomes: Outcomes::new(study),
-            columns: Columns::new(study),
-            last_run: 0,
-        }
-    }
-
-    /// Adds the next run's record (run order, each run once).
-    pub fn push(&mut self, rec: &RunRecord) -> Result<(), ChunkError> {
+impl RunOrder<'_> {
+    /// Accepts the next record, or says why it is not the next run.
+    fn check(&mut self, rec: &RunRecord) -> Result<(), ChunkError> {
         let conditions = self.study.noise_conditions.len();
         if rec.run != self.last_run + 1 {
             return Err(if rec.run > self.last_run + 1 {
@@ -280,9 +266,48 @@ impl<'s> Gather<'s> {
                 rec.sims.len()
             )));
         }
+        self.last_run = rec.run;
+        Ok(())
+    }
+
+    /// Ok once every run of the study is in, else the first run missing.
+    fn complete(&self) -> Result<(), ChunkError> {
+        if self.last_run < self.study.run_count() {
+            return Err(ChunkError::MissingRun {
+                run: self.last_run + 1,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The outcomes (for the analysis) and the runs.csv columns of a sweep,
+/// gathered record by record in run order: from a local run
+/// ([`Gather::push`]) or from packed chunks ([`Gather::unpack`]). No
+/// record is kept once it is in.
+pub struct Gather<'s> {
+    study: &'s Study,
+    order: RunOrder<'s>,
+    outcomes: Outcomes,
+    columns: Columns,
+}
+
+impl<'s> Gather<'s> {
+    /// Nothing gathered yet.
+    pub fn new(study: &'s Study) -> Gather<'s> {
+        Gather {
+            study,
+            order: RunOrder { study, last_run: 0 },
+            outcomes: Outcomes::new(study),
+            columns: Columns::new(study),
+        }
+    }
+
+    /// Adds the next run's record (run order, each run once).
+    pub fn push(&mut self, rec: &RunRecord) -> Result<(), ChunkError> {
+        self.order.check(rec)?;
         self.outcomes.push(self.study, rec);
         self.columns.push(self.study, rec);
-        self.last_run = rec.run;
         Ok(())
     }
 
@@ -295,54 +320,99 @@ impl<'s> Gather<'s> {
     /// increasing run order (as [`plan`] makes them), merged into run
     /// order: one record of each chunk decoded at a time.
     pub fn unpack_merged(&mut self, chunks: &[&[u8]]) -> Result<(), ChunkError> {
-        let mut rests: Vec<&[u8]> = chunks.to_vec();
-        let mut heads = Vec::with_capacity(rests.len());
-        for rest in &mut rests {
-            heads.push(self.decode(rest)?);
-        }
-        // The chunk whose next record has the lowest run.
-        while let Some(i) = (0..heads.len())
-            .filter(|&i| heads[i].is_some())
-            .min_by_key(|&i| heads[i].as_ref().map(|r| r.run))
-        {
-            if let Some(rec) = heads[i].take() {
-                self.push(&rec)?;
-            }
-            heads[i] = self.decode(&mut rests[i])?;
-        }
-        Ok(())
-    }
-
-    /// The next record of a packed chunk, None at its end.
-    fn decode(&self, rest: &mut &[u8]) -> Result<Option<RunRecord>, ChunkError> {
-        if rest.is_empty() {
-            return Ok(None);
-        }
-        let (run, sims): (u64, Vec<PackedSim>) =
-            bincode::deserialize_from(rest).map_err(|e| ChunkError::BadPack(e.to_string()))?;
-        let sims = sims
-            .into_iter()
-            .map(PackedSim::into_record)
-            .collect::<Result<_, _>>()?;
-        let run = usize::try_from(run).unwrap_or(usize::MAX);
-        if run == 0 || run > self.study.run_count() {
-            return Err(ChunkError::RunOutOfRange {
-                run,
-                runs: self.study.run_count(),
-            });
-        }
-        Ok(Some(RunRecord { run, sims }))
+        for_each_merged(self.study, chunks, |rec| self.push(&rec))
     }
 
     /// The outcomes and columns of every run, or the first run missing.
     pub fn finish(self) -> Result<(Outcomes, Columns), ChunkError> {
-        if self.last_run < self.study.run_count() {
-            return Err(ChunkError::MissingRun {
-                run: self.last_run + 1,
-            });
-        }
+        self.order.complete()?;
         Ok((self.outcomes, self.columns))
     }
+}
+
+/// The outcomes of packed chunks (every run of the study, as
+/// [`Gather::unpack_merged`] checks them) handed to `analyse`, beside
+/// their runs.csv columns, made side by side in the current rayon pool
+/// (each side decodes the chunks itself): on two threads the columns
+/// cost no time beside an analysis that takes longer, as a local sweep's
+/// columns are filled while it simulates.
+pub fn unpack_apart<T: Send, E: From<ChunkError> + Send>(
+    study: &Study,
+    chunks: &[&[u8]],
+    analyse: impl FnOnce(Outcomes) -> Result<T, E> + Send,
+) -> Result<(T, Columns), E> {
+    let (analysed, columns) = rayon::join(
+        || {
+            let mut outcomes = Outcomes::new(study);
+            let mut order = RunOrder { study, last_run: 0 };
+            for_each_merged(study, chunks, |rec| {
+                order.check(&rec)?;
+                outcomes.push(study, &rec);
+                Ok(())
+            })?;
+            order.complete()?;
+            analyse(outcomes)
+        },
+        || {
+            let mut columns = Columns::new(study);
+            let mut order = RunOrder { study, last_run: 0 };
+            for_each_merged(study, chunks, |rec| {
+                order.check(&rec)?;
+                columns.push(study, &rec);
+                Ok(())
+            })?;
+            order.complete().map(|()| columns)
+        },
+    );
+    // The outcomes' error first: the one a sequential gather reports.
+    Ok((analysed?, columns?))
+}
+
+/// Calls `sink` with the records of chunks packed by [`run_packed`] (each
+/// in increasing run order), merged into run order: one record of each
+/// chunk decoded at a time.
+fn for_each_merged(
+    study: &Study,
+    chunks: &[&[u8]],
+    mut sink: impl FnMut(RunRecord) -> Result<(), ChunkError>,
+) -> Result<(), ChunkError> {
+    let mut rests: Vec<&[u8]> = chunks.to_vec();
+    let mut heads = Vec::with_capacity(rests.len());
+    for rest in &mut rests {
+        heads.push(decode(study, rest)?);
+    }
+    // The chunk whose next record has the lowest run.
+    while let Some(i) = (0..heads.len())
+        .filter(|&i| heads[i].is_some())
+        .min_by_key(|&i| heads[i].as_ref().map(|r| r.run))
+    {
+        if let Some(rec) = heads[i].take() {
+            sink(rec)?;
+        }
+        heads[i] = decode(study, &mut rests[i])?;
+    }
+    Ok(())
+}
+
+/// The next record of a packed chunk, None at its end.
+fn decode(study: &Study, rest: &mut &[u8]) -> Result<Option<RunRecord>, ChunkError> {
+    if rest.is_empty() {
+        return Ok(None);
+    }
+    let (run, sims): (u64, Vec<PackedSim>) =
+        bincode::deserialize_from(rest).map_err(|e| ChunkError::BadPack(e.to_string()))?;
+    let sims = sims
+        .into_iter()
+        .map(PackedSim::into_record)
+        .collect::<Result<_, _>>()?;
+    let run = usize::try_from(run).unwrap_or(usize::MAX);
+    if run == 0 || run > study.run_count() {
+        return Err(ChunkError::RunOutOfRange {
+            run,
+            runs: study.run_count(),
+        });
+    }
+    Ok(Some(RunRecord { run, sims }))
 }
 
 #[cfg(test)]
@@ -460,6 +530,26 @@ levels = [0.1, 0.2]
         let mut g = Gather::new(&study);
         g.unpack_merged(&chunks).unwrap();
         assert_eq!(g.finish().unwrap().1, expected);
+        // Side by side: the same outcomes and columns, the same errors.
+        let means = |o: Outcomes| -> Result<Vec<Option<f64>>, ChunkError> {
+            Ok((0..o.runs()).map(|i| o.mean(i)).collect())
+        };
+        let mut g = Gather::new(&study);
+        g.unpack_merged(&chunks).unwrap();
+        let (outcomes, _) = g.finish().unwrap();
+        let (apart, columns) = unpack_apart(&study, &chunks, means).unwrap();
+        assert_eq!(apart, means(outcomes).unwrap());
+        assert_eq!(apart.len(), 12);
+        assert_eq!(columns, expected);
+        assert_eq!(
+            unpack_apart(&study, &chunks[1..], means).err(),
+            Some(ChunkError::MissingRun { run: 1 })
+        );
+        let twice = [chunks[0], chunks[0]];
+        assert_eq!(
+            unpack_apart(&study, &twice, means).err(),
+            Some(ChunkError::OutOfOrder { run: 1, after: 1 })
+        );
         let mut g = Gather::new(&study);
         assert_eq!(
             g.unpack_merged(&chunks[1..]),
