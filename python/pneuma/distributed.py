@@ -2,7 +2,7 @@
 
 The run numbers of a study are split into chunks; each chunk is one task
 in which a worker runs the Rust engine on those runs. By default there is
-one chunk per worker thread, sent to its worker, and the chunks keep
+one chunk per worker thread, and the chunks keep
 together the runs that share axis runs (``_pneuma.sweep_plan``: on the
 6,561 grid, those of one gain and load), since each chunk shares only its
 own axis runs (a cache of the chunk's, planned for its runs). The study
@@ -35,10 +35,10 @@ __all__ = [
     "optimize_chunk",
 ]
 
-#: Chunks per worker thread when ``chunk_size`` is not given. One: each
-#: task is a round trip through the scheduler (a few ms on a warm
-#: LocalCluster), and the plan's chunks cost about the same, so a second
-#: round only adds that trip; each chunk goes to its own worker.
+#: Chunks per worker thread when ``chunk_size`` is not given. One: with
+#: two, the scheduler gave each one-thread worker two of the four tasks at
+#: once (so they did not even out the workers), and each task costs its
+#: own trip and its own axis cache.
 CHUNKS_PER_THREAD = 1
 
 
@@ -103,20 +103,11 @@ def _plan(study: Study, parts: int) -> List[List[int]]:
     return [list(part) for part in plan]
 
 
-def default_placed_chunks(study: Study, client: Any) -> List[Tuple[List[int], Optional[str]]]:
-    """``CHUNKS_PER_THREAD`` chunks for every worker thread of ``client``,
-    each in run order, those runs together that share axis runs, each
-    with the worker (address) it is meant for: as many chunks a worker
-    as it has threads, so no worker waits for another's second chunk."""
-    nthreads = client.nthreads()
-    workers = [w for w in sorted(nthreads) for _ in range(CHUNKS_PER_THREAD * nthreads[w])]
-    parts = _plan(study, len(workers) or 1)
-    return [(part, workers[i] if i < len(workers) else None) for i, part in enumerate(parts)]
-
-
 def default_chunks(study: Study, client: Any) -> List[List[int]]:
-    """The chunks of ``default_placed_chunks``, without their workers."""
-    return [part for part, _ in default_placed_chunks(study, client)]
+    """``CHUNKS_PER_THREAD`` chunks for every worker thread of ``client``,
+    each in run order, those runs together that share axis runs."""
+    threads = sum(client.nthreads().values()) or 1
+    return _plan(study, CHUNKS_PER_THREAD * threads)
 
 
 def default_chunk_size(runs: int, client: Any) -> int:
@@ -136,8 +127,8 @@ def sweep(
 ) -> SweepResult:
     """Runs ``study`` on the workers of ``client`` (a ``dask.distributed.Client``)
     in chunks of ``chunk_size`` consecutive runs (default:
-    ``default_placed_chunks``, one per worker thread, each sent to its
-    worker) and analyses the gathered runs.
+    ``default_chunks``, one per worker thread) and analyses the gathered
+    runs.
 
     ``threads_per_task`` sizes each task's rayon pool (default: all cores of
     the worker). ``reuse=False`` simulates every axis in full (as
@@ -148,24 +139,23 @@ def sweep(
     if not isinstance(study, Study):
         raise TypeError("study must be a pneuma.Study")
     if chunk_size is None:
-        placed = default_placed_chunks(study, client)
+        parts = default_chunks(study, client)
     else:
-        placed = [(part, None) for part in chunks(study.run_numbers, chunk_size)]
-    text, folder = study.toml, str(study.dir)
-    # A placed chunk may still run elsewhere (a worker that left).
-    futures = [
-        client.submit(
-            run_chunk,
-            text,
-            folder,
-            part,
-            threads_per_task,
-            reuse,
-            pure=False,
-            **({} if worker is None else {"workers": [worker], "allow_other_workers": True}),
-        )
-        for part, worker in placed
-    ]
+        parts = chunks(study.run_numbers, chunk_size)
+    n = len(parts)
+    # One message to the scheduler for every chunk (each submit is its own
+    # message, and the client sends at most one every 10 ms, so a second
+    # chunk started that much later); the scheduler gives each idle worker
+    # thread one.
+    futures = client.map(
+        run_chunk,
+        [study.toml] * n,
+        [str(study.dir)] * n,
+        parts,
+        [threads_per_task] * n,
+        [reuse] * n,
+        pure=False,
+    )
     # Each chunk is in run order; finish_packed merges them.
     packed = client.gather(futures)
     return _pneuma.finish_packed(study, packed, None, check_full, reuse)

@@ -97,13 +97,10 @@ def test_default_chunks_keep_a_shared_level_together_and_gather_in_any_order(
     study = pneuma.Study.from_toml_text(GRID, str(tmp_path))
     parts = pd_.default_chunks(study, dask_client)
     # Two load levels (run r has level (r - 1) // 2 % 2), 12 runs, a chunk
-    # for each of the two worker threads, each for its own worker.
+    # for each of the two worker threads.
     load = lambda r: (r - 1) // 2 % 2  # noqa: E731
     assert parts == [[1, 2, 5, 6, 9, 10], [3, 4, 7, 8, 11, 12]]
     assert all(len({load(r) for r in p}) == 1 for p in parts)
-    placed = pd_.default_placed_chunks(study, dask_client)
-    assert [p for p, _ in placed] == parts
-    assert [w for _, w in placed] == sorted(dask_client.nthreads())
     # The plan is made once; a caller changing its copy changes nothing.
     parts[0].append(99)
     assert pd_.default_chunks(study, dask_client)[0] == [1, 2, 5, 6, 9, 10]
