@@ -98,21 +98,30 @@ pub fn run_all(study: &Study, reuse: bool) -> Vec<RunRecord> {
 /// The runs of `study` cut into at most `parts` chunks of about equal
 /// size for workers that each keep an axis cache ([`run_packed`] with
 /// reuse): runs that share a level of every factor both axes depend on
-/// (on the 6,561 grid the gain K and the load ML) are kept together, in
-/// run order, so the axis runs of a chunk are mostly its own and a
-/// worker integrates few that another worker integrates too. Without
+/// (on the 6,561 grid the gain K and the load ML) are kept together, so
+/// the axis runs of a chunk are mostly its own and a worker integrates
+/// few that another worker integrates too; the groups are dealt from both
+/// ends of their levels' order ([`folded`]) so that chunks cost alike. Without
 /// such factors (or with a coupled profile, or a sampled design) the
 /// chunks are consecutive runs. Each chunk is in increasing run order;
 /// [`Gather::unpack_merged`] puts them back into run order.
 pub fn plan(study: &Study, parts: usize) -> Vec<Vec<usize>> {
     let n = study.run_count();
     let shared = shared_factors(study);
-    let mut order: Vec<(Vec<usize>, usize)> = (1..=n)
+    let keys: Vec<Vec<usize>> = (1..=n)
         .map(|r| {
             let row = study.design.as_ref().and_then(|d| d.run(r - 1));
-            let key = row.map_or_else(Vec::new, |row| shared.iter().map(|&f| row[f]).collect());
-            (key, r)
+            row.map_or_else(Vec::new, |row| shared.iter().map(|&f| row[f]).collect())
         })
+        .collect();
+    let mut groups = keys.clone();
+    groups.sort_unstable();
+    groups.dedup();
+    let place = folded(groups.len());
+    let mut order: Vec<(usize, usize)> = keys
+        .iter()
+        .enumerate()
+        .map(|(i, key)| (groups.binary_search(key).map_or(0, |g| place[g]), i + 1))
         .collect();
     order.sort_unstable();
     let size = n.div_ceil(parts.max(1)).max(1);
@@ -124,6 +133,28 @@ pub fn plan(study: &Study, parts: usize) -> Vec<Vec<usize>> {
             runs
         })
         .collect()
+}
+
+/// Where each of `k` groups (in the order of their levels) goes in the
+/// plan: first, last, second, second to last, ... A group's cost tends
+/// to follow its levels (on the 6,561 grid the lowest gain and load cost
+/// 1.3 to 1.6 times the highest), so a chunk that takes groups from both
+/// ends costs about what the others do; in level order the first of two
+/// chunks cost 8 % more than the second (15 % without reuse).
+fn folded(k: usize) -> Vec<usize> {
+    let mut place = vec![0; k];
+    let (mut low, mut high) = (0, k);
+    for p in 0..k {
+        let g = if p % 2 == 0 {
+            low += 1;
+            low - 1
+        } else {
+            high -= 1;
+            high
+        };
+        place[g] = p;
+    }
+    place
 }
 
 /// The factors whose level changes both axes' reuse keys
@@ -515,8 +546,10 @@ levels = [0.1, 0.2]
         let mut all: Vec<usize> = parts.concat();
         all.sort_unstable();
         assert_eq!(all, (1..=12).collect::<Vec<_>>());
-        // Two chunks of the three load levels: each in run order.
-        assert_eq!(plan(&study, 2), [[1, 2, 3, 4, 7, 8], [5, 6, 9, 10, 11, 12]]);
+        // Two chunks of the three load levels (the lowest, the highest,
+        // then the middle one): each in run order.
+        assert_eq!(folded(5), [0, 2, 4, 3, 1]);
+        assert_eq!(plan(&study, 2), [[1, 2, 5, 6, 7, 8], [3, 4, 9, 10, 11, 12]]);
         // Gathered back into run order: the columns of the whole sweep.
         let mut expected = Columns::new(&study);
         run_all(&study, false)
