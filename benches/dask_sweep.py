@@ -9,16 +9,23 @@ timed):
 * dask: ``pneuma.distributed.sweep(study, client, chunk_size)`` on a
   ``LocalCluster(n_workers=2, threads_per_worker=1, processes=True)``,
   each task on one rayon thread (``threads_per_task=1``); the chunks are
-  the default (``pneuma.distributed.default_chunks``: two per worker
+  the default (``pneuma.distributed.default_chunks``: one per worker
   thread, the runs that share axis runs together) unless a chunk size
   (consecutive runs) is given.
 
 ``--no-reuse`` turns the sharing of identical axis runs off on both sides.
 
 It checks that both give the same runs table, bit for bit, and prints the
-median wall times and their ratio.
+median wall times, their ratio and the median of the ratios of each pair
+(a local sweep and the dask sweep after it).
 
-    python benches/dask_sweep.py [studies/grid-6561.toml] [--repeats 5] [--chunk-size N] [--no-reuse]
+``--parts`` then times the parts of the dask sweep, as the sweep does them
+but one by one (medians over the repeats, in ms from the submit): the
+client's plan and submit, each chunk's start, wall and CPU time on its
+worker, the bytes that come back, the gather and the client's finish;
+beside them the local sweep's wall and CPU time (every thread).
+
+    python benches/dask_sweep.py [studies/grid-6561.toml] [--repeats 5] [--chunk-size N] [--no-reuse] [--parts]
 """
 
 import argparse
@@ -39,12 +46,61 @@ def timed(fn):
     return time.perf_counter() - t0, out
 
 
+def timed_chunk(text, folder, runs, threads, reuse):
+    """A worker's ``run_chunk`` with its start (perf_counter: one clock for
+    every process of the machine), wall and CPU time."""
+    start, cpu = time.perf_counter(), time.process_time()
+    packed = pneuma.distributed.run_chunk(text, folder, runs, threads, reuse)
+    return packed, start, time.perf_counter() - start, time.process_time() - cpu
+
+
+def parts(study, client, args, reuse):
+    """The parts of a dask sweep (see the module doc), medians over the repeats."""
+    from pneuma import _pneuma
+
+    rows = []
+    for _ in range(args.repeats):
+        t, cpu = time.perf_counter(), time.process_time()
+        pneuma.sweep(study, threads=2, reuse=reuse)
+        row = {"local sweep wall": time.perf_counter() - t,
+               "local sweep CPU": time.process_time() - cpu}
+        t0 = time.perf_counter()
+        if args.chunk_size is None:
+            chunks = pneuma.distributed.default_chunks(study, client)
+        else:
+            chunks = pneuma.distributed.chunks(study.run_numbers, args.chunk_size)
+        t1 = time.perf_counter()
+        n = len(chunks)
+        futures = client.map(timed_chunk, [study.toml] * n, [str(study.dir)] * n, chunks,
+                             [1] * n, [reuse] * n, pure=False)
+        t2 = time.perf_counter()
+        done = client.gather(futures)
+        t3 = time.perf_counter()
+        packed = [d[0] for d in done]
+        _pneuma.finish_packed(study, packed, None, False, reuse)
+        t4 = time.perf_counter()
+        row.update({
+            "plan": t1 - t0, "submit": t2 - t1,
+            "first chunk start": min(d[1] for d in done) - t1,
+            "last chunk start": max(d[1] for d in done) - t1,
+            "chunk wall (longest)": max(d[2] for d in done),
+            "chunk CPU (sum)": sum(d[3] for d in done),
+            "last chunk end": max(d[1] + d[2] for d in done) - t1,
+            "gathered": t3 - t1, "finish": t4 - t3, "dask sweep": t4 - t0,
+            "kB back": sum(len(p) for p in packed) / 1e6})
+        rows.append(row)
+    print(f"parts of the dask sweep ({len(chunks)} chunks), medians in ms:")
+    for k in rows[0]:
+        print(f"  {k:22s} {statistics.median(r[k] for r in rows) * 1e3:9.1f}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("study", nargs="?", default=os.path.join(ROOT, "studies", "grid-6561.toml"))
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--chunk-size", type=int, default=None)
     ap.add_argument("--no-reuse", action="store_true")
+    ap.add_argument("--parts", action="store_true")
     args = ap.parse_args()
     reuse = not args.no_reuse
 
@@ -62,14 +118,18 @@ def main():
             dask_t.append(t)
         a, b = local.to_pandas(), dist.to_pandas()
         same = a.equals(b) and local.rows == dist.rows
+        if args.parts:
+            parts(study, client, args, reuse)
     lm, dm = statistics.median(local_t), statistics.median(dask_t)
+    paired = statistics.median(d / l for d, l in zip(dask_t, local_t))
     load = os.getloadavg()[0]
     chunk = args.chunk_size or "default"
     print(f"study {os.path.relpath(args.study, ROOT)}, {len(a)} runs, chunk size {chunk}, "
           f"reuse {'on' if reuse else 'off'}, {args.repeats} repeats, load average {load:.2f}")
     print(f"local 2 threads: median {lm:.3f} s (min {min(local_t):.3f}, max {max(local_t):.3f})")
     print(f"dask 2 workers:  median {dm:.3f} s (min {min(dask_t):.3f}, max {max(dask_t):.3f})")
-    print(f"dask / local = {dm / lm:.3f}; identical runs tables: {same}")
+    print(f"dask / local = {dm / lm:.3f} (median of paired ratios {paired:.3f}); "
+          f"identical runs tables: {same}")
     if not same:
         raise SystemExit("the dask sweep's runs differ from the local sweep's")
 
