@@ -9,7 +9,6 @@ use pneuma_doe::chunks::{self, Gather};
 use pneuma_doe::columns::{Column, Columns};
 use pneuma_doe::runner::{run_ordered_as_sweep, SweepWay};
 use pneuma_doe::store::Cell;
-use pneuma_doe::study::Study as CoreStudy;
 use pneuma_doe::sweep::{finish, SweepResult};
 use pyo3::prelude::*;
 use pyo3::pybacked::PyBackedBytes;
@@ -79,49 +78,88 @@ impl PySweepResult {
     }
 }
 
-pub(crate) fn sweep_output(
-    py: Python<'_>,
+/// What a sweep hands to Python, made without the GIL: each runs.csv
+/// column as it becomes a numpy array ([`to_arrays`]) and analysis.json
+/// as JSON. The two are made side by side (the columns beside the
+/// analysis), on two threads where the pool has them.
+struct Output {
     table: Columns,
-    result: &SweepResult,
-) -> PyResult<PySweepResult> {
-    let runs = PyDict::new(py);
-    for (name, column) in table.iter() {
-        set_typed_column(py, &runs, name, column)?;
-    }
-    let analysis = serde_json::to_value(result).unwrap_or_default();
-    Ok(PySweepResult {
-        columns: PyList::new(py, table.names())?.unbind(),
-        runs: runs.unbind(),
-        analysis: json_to_py(py, &analysis)?.unbind(),
-        table,
-    })
+    arrays: Vec<Array>,
+    analysis: serde_json::Value,
 }
 
-/// One runs.csv column as a list of str (text columns) or a typed numpy
-/// array, from the typed cells (no number goes through text): int64 when
-/// every cell is a count with a value (run, noise, levels, solver
-/// counters), bool for a 0/1 flag metric with a value in every row,
-/// float64 otherwise (NaN where a cell is empty: a metric a run does not
-/// have, or any metric of a failed run).
-fn set_typed_column(
-    py: Python<'_>,
-    runs: &Bound<'_, PyDict>,
-    name: &str,
-    column: Option<&Column>,
-) -> PyResult<()> {
+impl Output {
+    /// `analyse` (the analysis, `finish`) beside the arrays of `table`.
+    fn of(table: Columns, analyse: impl FnOnce() -> Result<SweepResult> + Send) -> Result<Output> {
+        let (analysis, arrays) = rayon::join(
+            || analyse().map(|r| serde_json::to_value(r).unwrap_or_default()),
+            || to_arrays(&table),
+        );
+        Ok(Output {
+            table,
+            arrays,
+            analysis: analysis?,
+        })
+    }
+
+    /// The Python objects (numpy arrays, lists of str, a dict).
+    fn into_py(self, py: Python<'_>) -> PyResult<PySweepResult> {
+        let runs = PyDict::new(py);
+        for ((name, column), array) in self.table.iter().zip(self.arrays) {
+            match (array, column) {
+                (Array::Text, Some(Column::Text(t))) => runs.set_item(name, PyList::new(py, t)?)?,
+                (Array::Text, _) => runs.set_item(name, PyList::empty(py))?,
+                (Array::Ints(v), _) => runs.set_item(name, v.into_pyarray(py))?,
+                (Array::Flags(v), _) => runs.set_item(name, v.into_pyarray(py))?,
+                (Array::Reals(v), _) => runs.set_item(name, v.into_pyarray(py))?,
+            }
+        }
+        Ok(PySweepResult {
+            columns: PyList::new(py, self.table.names())?.unbind(),
+            runs: runs.unbind(),
+            analysis: json_to_py(py, &self.analysis)?.unbind(),
+            table: self.table,
+        })
+    }
+}
+
+/// One runs.csv column as Python gets it: a list of str (text columns,
+/// made from the table under the GIL) or the values of a typed numpy
+/// array.
+enum Array {
+    Text,
+    Ints(Vec<i64>),
+    Flags(Vec<bool>),
+    Reals(Vec<f64>),
+}
+
+/// Every column of `table` as an [`Array`].
+fn to_arrays(table: &Columns) -> Vec<Array> {
+    table
+        .iter()
+        .map(|(name, column)| to_array(name, column))
+        .collect()
+}
+
+/// One runs.csv column from the typed cells (no number goes through
+/// text): int64 when every cell is a count with a value (run, noise,
+/// levels, solver counters), bool for a 0/1 flag metric with a value in
+/// every row, float64 otherwise (NaN where a cell is empty: a metric a
+/// run does not have, or any metric of a failed run); text columns as
+/// str.
+fn to_array(name: &str, column: Option<&Column>) -> Array {
     let is_flag = metric_info(name).is_some_and(|m| m.is_flag());
     let cells = match column {
-        Some(Column::Text(t)) => return runs.set_item(name, PyList::new(py, t)?),
+        Some(Column::Text(_)) => return Array::Text,
         Some(Column::Whole(v)) => {
             if let Some(ints) = v
                 .iter()
                 .map(|n| n.and_then(|n| i64::try_from(n).ok()))
                 .collect::<Option<Vec<i64>>>()
             {
-                return runs.set_item(name, ints.into_pyarray(py));
+                return Array::Ints(ints);
             }
-            let reals: Vec<f64> = v.iter().map(|n| n.map_or(f64::NAN, |n| n as f64)).collect();
-            return runs.set_item(name, reals.into_pyarray(py));
+            return Array::Reals(v.iter().map(|n| n.map_or(f64::NAN, |n| n as f64)).collect());
         }
         Some(Column::Real(v)) => {
             let flags: Option<Vec<bool>> = v
@@ -129,26 +167,19 @@ fn set_typed_column(
                 .map(|x| x.filter(|x| *x == 0.0 || *x == 1.0).map(|x| x == 1.0))
                 .collect();
             if let (true, Some(flags)) = (is_flag, flags) {
-                return runs.set_item(name, flags.into_pyarray(py));
+                return Array::Flags(flags);
             }
-            let reals: Vec<f64> = v.iter().map(|x| x.unwrap_or(f64::NAN)).collect();
-            return runs.set_item(name, reals.into_pyarray(py));
+            return Array::Reals(v.iter().map(|x| x.unwrap_or(f64::NAN)).collect());
         }
         Some(Column::Mixed(cells)) => cells.as_slice(),
-        None if TEXT_COLUMNS.contains(&name) => return runs.set_item(name, PyList::empty(py)),
+        None if TEXT_COLUMNS.contains(&name) => return Array::Text,
         None => &[],
     };
-    set_mixed_column(py, runs, name, is_flag, cells)
+    mixed_array(is_flag, cells)
 }
 
-/// [`set_typed_column`] for a column of cells of more than one kind.
-fn set_mixed_column(
-    py: Python<'_>,
-    runs: &Bound<'_, PyDict>,
-    name: &str,
-    is_flag: bool,
-    cells: &[Cell],
-) -> PyResult<()> {
+/// [`to_array`] for a column of cells of more than one kind.
+fn mixed_array(is_flag: bool, cells: &[Cell]) -> Array {
     let flags: Option<Vec<bool>> = cells
         .iter()
         .map(|c| match c {
@@ -157,7 +188,7 @@ fn set_mixed_column(
         })
         .collect();
     if let (true, Some(values)) = (is_flag, flags) {
-        return runs.set_item(name, values.into_pyarray(py));
+        return Array::Flags(values);
     }
     let ints: Option<Vec<i64>> = cells
         .iter()
@@ -167,17 +198,18 @@ fn set_mixed_column(
         })
         .collect();
     if let Some(values) = ints {
-        return runs.set_item(name, values.into_pyarray(py));
+        return Array::Ints(values);
     }
-    let values: Vec<f64> = cells
-        .iter()
-        .map(|c| match c {
-            Cell::Whole(n) => n.map_or(f64::NAN, |n| n as f64),
-            Cell::Real(x) => x.unwrap_or(f64::NAN),
-            Cell::Text(_) => f64::NAN,
-        })
-        .collect();
-    runs.set_item(name, values.into_pyarray(py))
+    Array::Reals(
+        cells
+            .iter()
+            .map(|c| match c {
+                Cell::Whole(n) => n.map_or(f64::NAN, |n| n as f64),
+                Cell::Real(x) => x.unwrap_or(f64::NAN),
+                Cell::Text(_) => f64::NAN,
+            })
+            .collect(),
+    )
 }
 
 /// Runs `work` in a dedicated rayon pool of `threads` threads (or in the
@@ -199,17 +231,6 @@ pub(crate) fn in_pool<T: Send>(
     })
 }
 
-/// The analysis of gathered runs (`reuse`: the full grid shares axis runs).
-fn finish_gathered(
-    s: &CoreStudy,
-    gathered: Gather<'_>,
-    full: bool,
-    reuse: bool,
-) -> Result<(Columns, SweepResult)> {
-    let (outcomes, table) = gathered.finish()?;
-    Ok((table, finish(s, outcomes, 0, full, reuse)?))
-}
-
 /// Runs every run of a study, then the analysis, the confirmation run and
 /// (when asked or when the study says `check_full`) the full grid, exactly
 /// as `pneuma sweep` does (on the SIMD lanes too), without writing files.
@@ -227,7 +248,7 @@ pub(crate) fn sweep(
 ) -> PyResult<PySweepResult> {
     let s = study.inner.clone();
     let full = check_full || s.file.study.check_full;
-    let (table, result) = in_pool(py, threads, || {
+    let output = in_pool(py, threads, || {
         let mut gathered = Gather::new(&s);
         let way = SweepWay { reuse, lanes: true };
         run_ordered_as_sweep(
@@ -237,9 +258,10 @@ pub(crate) fn sweep(
             way,
             |rec| gathered.push(&rec),
         )?;
-        finish_gathered(&s, gathered, full, reuse)
+        let (outcomes, table) = gathered.finish()?;
+        Output::of(table, || Ok(finish(&s, outcomes, 0, full, reuse)?))
     })?;
-    sweep_output(py, table, &result)
+    output.into_py(py)
 }
 
 /// Runs the given 1-based runs of a study (one chunk of a distributed
@@ -269,8 +291,8 @@ pub(crate) fn sweep_plan(study: &Study, parts: usize) -> Vec<Vec<usize>> {
 /// The analysis of a sweep whose runs were computed elsewhere: `chunks`
 /// are the bytes of `run_chunk_packed`, each in increasing run order,
 /// together covering every run once (merged into run order). The
-/// runs.csv columns are filled beside the analysis (`unpack_apart`), not
-/// before it.
+/// runs.csv columns and their arrays are made beside the analysis
+/// (`unpack_apart`), not before it.
 #[pyfunction]
 #[pyo3(signature = (study, chunks, threads=None, check_full=false, reuse=true))]
 pub(crate) fn finish_packed(
@@ -283,11 +305,25 @@ pub(crate) fn finish_packed(
 ) -> PyResult<PySweepResult> {
     let s = study.inner.clone();
     let full = check_full || s.file.study.check_full;
-    let (result, table) = in_pool(py, threads, || {
+    let output = in_pool(py, threads, || {
         let chunks: Vec<&[u8]> = chunks.iter().map(|c| &c[..]).collect();
-        chunks::unpack_apart(&s, &chunks, |outcomes| -> Result<SweepResult> {
-            Ok(finish(&s, outcomes, 0, full, reuse)?)
+        let (analysis, (table, arrays)) = chunks::unpack_apart(
+            &s,
+            &chunks,
+            |outcomes| -> Result<serde_json::Value> {
+                let result = finish(&s, outcomes, 0, full, reuse)?;
+                Ok(serde_json::to_value(result).unwrap_or_default())
+            },
+            |table| {
+                let arrays = to_arrays(&table);
+                (table, arrays)
+            },
+        )?;
+        Ok(Output {
+            table,
+            arrays,
+            analysis,
         })
     })?;
-    sweep_output(py, table, &result)
+    output.into_py(py)
 }

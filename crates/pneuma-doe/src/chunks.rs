@@ -363,15 +363,16 @@ impl<'s> Gather<'s> {
 
 /// The outcomes of packed chunks (every run of the study, as
 /// [`Gather::unpack_merged`] checks them) handed to `analyse`, beside
-/// their runs.csv columns, made side by side in the current rayon pool
-/// (each side decodes the chunks itself): on two threads the columns
-/// cost no time beside an analysis that takes longer, as a local sweep's
-/// columns are filled while it simulates.
-pub fn unpack_apart<T: Send, E: From<ChunkError> + Send>(
+/// their runs.csv columns handed to `tabulate`, made side by side in the
+/// current rayon pool (each side decodes the chunks itself): on two
+/// threads the columns cost no time beside an analysis that takes
+/// longer, as a local sweep's columns are filled while it simulates.
+pub fn unpack_apart<T: Send, U: Send, E: From<ChunkError> + Send>(
     study: &Study,
     chunks: &[&[u8]],
     analyse: impl FnOnce(Outcomes) -> Result<T, E> + Send,
-) -> Result<(T, Columns), E> {
+    tabulate: impl FnOnce(Columns) -> U + Send,
+) -> Result<(T, U), E> {
     let (analysed, columns) = rayon::join(
         || {
             let mut outcomes = Outcomes::new(study);
@@ -392,7 +393,7 @@ pub fn unpack_apart<T: Send, E: From<ChunkError> + Send>(
                 columns.push(study, &rec);
                 Ok(())
             })?;
-            order.complete().map(|()| columns)
+            order.complete().map(|()| tabulate(columns))
         },
     );
     // The outcomes' error first: the one a sequential gather reports.
@@ -570,17 +571,17 @@ levels = [0.1, 0.2]
         let mut g = Gather::new(&study);
         g.unpack_merged(&chunks).unwrap();
         let (outcomes, _) = g.finish().unwrap();
-        let (apart, columns) = unpack_apart(&study, &chunks, means).unwrap();
+        let (apart, columns) = unpack_apart(&study, &chunks, means, |c| c).unwrap();
         assert_eq!(apart, means(outcomes).unwrap());
         assert_eq!(apart.len(), 12);
         assert_eq!(columns, expected);
         assert_eq!(
-            unpack_apart(&study, &chunks[1..], means).err(),
+            unpack_apart(&study, &chunks[1..], means, |c| c).err(),
             Some(ChunkError::MissingRun { run: 1 })
         );
         let twice = [chunks[0], chunks[0]];
         assert_eq!(
-            unpack_apart(&study, &twice, means).err(),
+            unpack_apart(&study, &twice, means, |c| c).err(),
             Some(ChunkError::OutOfOrder { run: 1, after: 1 })
         );
         let mut g = Gather::new(&study);
