@@ -2,10 +2,10 @@
 
 The run numbers of a study are split into chunks; each chunk is one task
 in which a worker runs the Rust engine on those runs. By default there is
-one chunk per worker thread, and the chunks keep
-together the runs that share axis runs (``_pneuma.sweep_plan``: on the
-6,561 grid, those of one gain and load), since each chunk shares only its
-own axis runs (a cache of the chunk's, planned for its runs). The study
+one chunk per worker thread, and the chunks keep together the runs that
+share axis runs (``_pneuma.sweep_plan``: on the 6,561 grid, those of one
+gain and load), since each chunk shares only its own axis runs (a cache
+of the chunk's, planned for its runs). The study
 travels as its TOML text (a few kB) and each worker parses it once (a
 broadcast ``client.scatter`` costs more than the text); a chunk's records
 come back packed as bytes (every number as its bits, no text), and the
