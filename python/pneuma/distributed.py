@@ -1,14 +1,16 @@
 """Sweeps over a ``dask.distributed`` cluster.
 
 The run numbers of a study are split into chunks; each chunk is one task
-in which a worker runs the Rust engine on those runs. By default the
-chunks keep together the runs that share axis runs (``_pneuma.sweep_plan``:
-on the 6,561 grid, those of one gain and load), since each chunk shares
-only its own axis runs (a cache of the chunk's, planned for its runs). The study travels as
-its TOML text (a few kB) and each worker parses it once (a broadcast
-``client.scatter`` costs more than the text); a chunk's records come back
-packed as bytes (every number as its bits, no text), and the client
-gathers them in run order straight into the Rust analysis, so the result
+in which a worker runs the Rust engine on those runs. By default there is
+one chunk per worker thread, and the chunks keep together the runs that
+share axis runs (``_pneuma.sweep_plan``: on the 6,561 grid, those of one
+gain and load), since each chunk shares only its own axis runs (a cache
+of the chunk's, planned for its runs). The study
+travels as its TOML text (a few kB) and each worker parses it once (a
+broadcast ``client.scatter`` costs more than the text); a chunk's records
+come back packed as bytes (every number as its bits, no text), and the
+client gathers them in run order straight into the Rust analysis (the
+runs.csv columns filled on a second thread beside it), so the result
 equals ``pneuma.sweep(study)`` on one machine.
 
 dask is optional: ``pip install 'pneuma[distributed]'``.
@@ -33,9 +35,11 @@ __all__ = [
     "optimize_chunk",
 ]
 
-#: Chunks per worker thread when ``chunk_size`` is not given: few enough
-#: that per-task overhead is small, enough to even out the workers.
-CHUNKS_PER_THREAD = 2
+#: Chunks per worker thread when ``chunk_size`` is not given. One: with
+#: two, the scheduler gave each one-thread worker two of the four tasks at
+#: once (so they did not even out the workers), and each task costs its
+#: own trip and its own axis cache.
+CHUNKS_PER_THREAD = 1
 
 
 def chunks(runs: Sequence[int], chunk_size: int) -> List[List[int]]:
@@ -79,11 +83,31 @@ def run_chunk(
     return _pneuma.run_chunk_packed(_parsed(study_toml, study_dir), runs, threads, reuse)
 
 
+#: Plans made on the client, most recently used last: a plan depends only
+#: on the study and the number of chunks, and takes milliseconds on a
+#: large grid (each run's levels), so a repeated sweep plans once.
+_PLANS: "OrderedDict[Tuple[str, str, int], List[List[int]]]" = OrderedDict()
+
+
+def _plan(study: Study, parts: int) -> List[List[int]]:
+    """``_pneuma.sweep_plan(study, parts)``, made once per study and count."""
+    key = (study.toml, str(study.dir), parts)
+    plan = _PLANS.get(key)
+    if plan is None:
+        plan = _pneuma.sweep_plan(study, parts)
+        _PLANS[key] = plan
+        while len(_PLANS) > _PARSED_KEEP:
+            _PLANS.popitem(last=False)
+    else:
+        _PLANS.move_to_end(key)
+    return [list(part) for part in plan]
+
+
 def default_chunks(study: Study, client: Any) -> List[List[int]]:
     """``CHUNKS_PER_THREAD`` chunks for every worker thread of ``client``,
     each in run order, those runs together that share axis runs."""
     threads = sum(client.nthreads().values()) or 1
-    return _pneuma.sweep_plan(study, CHUNKS_PER_THREAD * threads)
+    return _plan(study, CHUNKS_PER_THREAD * threads)
 
 
 def default_chunk_size(runs: int, client: Any) -> int:
@@ -103,7 +127,7 @@ def sweep(
 ) -> SweepResult:
     """Runs ``study`` on the workers of ``client`` (a ``dask.distributed.Client``)
     in chunks of ``chunk_size`` consecutive runs (default:
-    ``default_chunks``, two per worker thread) and analyses the gathered
+    ``default_chunks``, one per worker thread) and analyses the gathered
     runs.
 
     ``threads_per_task`` sizes each task's rayon pool (default: all cores of
@@ -118,11 +142,20 @@ def sweep(
         parts = default_chunks(study, client)
     else:
         parts = chunks(study.run_numbers, chunk_size)
-    text, folder = study.toml, str(study.dir)
-    futures = [
-        client.submit(run_chunk, text, folder, part, threads_per_task, reuse, pure=False)
-        for part in parts
-    ]
+    n = len(parts)
+    # One message to the scheduler for every chunk (each submit is its own
+    # message, and the client sends at most one every 10 ms, so a second
+    # chunk started that much later); the scheduler gives each idle worker
+    # thread one.
+    futures = client.map(
+        run_chunk,
+        [study.toml] * n,
+        [str(study.dir)] * n,
+        parts,
+        [threads_per_task] * n,
+        [reuse] * n,
+        pure=False,
+    )
     # Each chunk is in run order; finish_packed merges them.
     packed = client.gather(futures)
     return _pneuma.finish_packed(study, packed, None, check_full, reuse)
