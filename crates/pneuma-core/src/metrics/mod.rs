@@ -13,10 +13,12 @@ use crate::params::BandCentre;
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
+mod axis_steps;
 mod range;
 mod signal;
 mod x_step;
 
+pub use axis_steps::AxisSteps;
 use range::RangeTracker;
 use signal::{bisect, sample_time, Signal, SAMPLES_PER_STEP};
 pub use x_step::merged_step;
@@ -166,8 +168,8 @@ const TRACKED: [Signal; 7] = [
 
 /// Most accepted steps whose positions a run keeps for the settling and
 /// rise times: 2^16, i.e. at most 7.5 MiB for the joint model's (x_a, x_b)
-/// steps (120 bytes each) and 4.5 MiB for one axis's x steps (72 bytes
-/// each). A run with more steps drops them and finds those times in a
+/// steps (120 bytes each) and 3 MiB for one axis's x steps (48 bytes
+/// each, chained: [`AxisSteps`]). A run with more steps drops them and finds those times in a
 /// second pass over the same (deterministic) steps, once y_final is known:
 /// memory then does not grow with the step count.
 pub const POSITION_CAP: usize = 1 << 16;
@@ -212,25 +214,6 @@ impl<T> Kept<T> {
     /// Every step, unless they were dropped.
     fn into_steps(self) -> Option<Vec<T>> {
         (!self.dropped).then_some(self.steps)
-    }
-
-    /// [`into_steps`](Self::into_steps) in an allocation of their exact
-    /// size, for steps a sweep's axis cache may keep: the doubling growth
-    /// leaves up to half of the buffer unused. A copy, not an in-place
-    /// shrink, which splits the buffer and left the freed tails between
-    /// live ones (the 6,561 grid without reuse peaked 1.5 MB higher); the
-    /// whole buffer freed serves the next tracker's growth.
-    fn into_exact_steps(self) -> Option<Vec<T>>
-    where
-        T: Clone,
-    {
-        self.into_steps().map(|steps| {
-            if steps.capacity() > steps.len() {
-                steps.as_slice().to_vec()
-            } else {
-                steps
-            }
-        })
     }
 }
 
@@ -564,14 +547,17 @@ pub struct AxisRecord {
     /// What the axis's own steps determine.
     pub summary: AxisSummary,
     /// x_c on each accepted step, in order, covering [0, t_end]; None when
-    /// the axis took more than its tracker's position cap.
-    pub positions: Option<Vec<DenseStep<1>>>,
+    /// the axis took more than its tracker's position cap (or, never seen,
+    /// a step did not continue the one before: see [`AxisSteps`]).
+    pub positions: Option<AxisSteps>,
 }
 
 /// Builds an [`AxisRecord`] from one axis's accepted steps.
 pub struct AxisTracker<const M: usize> {
     ranges: [RangeTracker<M>; 3],
-    positions: Kept<DenseStep<1>>,
+    /// None once dropped (see [`AxisRecord::positions`]).
+    positions: Option<AxisSteps>,
+    cap: usize,
     x0: Option<f64>,
     y_end: SVector<f64, M>,
 }
@@ -593,7 +579,8 @@ impl<const M: usize> AxisTracker<M> {
                 RangeTracker::highest(Signal::One(axis_idx::P1)),
                 RangeTracker::highest(Signal::One(axis_idx::P2)),
             ],
-            positions: Kept::new(cap),
+            positions: Some(AxisSteps::new()),
+            cap,
             x0: None,
             y_end: SVector::zeros(),
         }
@@ -606,26 +593,29 @@ impl<const M: usize> AxisTracker<M> {
         for r in &mut self.ranges {
             r.observe(s);
         }
-        self.positions.push(axis_position_of(s));
+        if let Some(p) = &mut self.positions {
+            // Past the smallest doublings at the first step, as `Kept`.
+            let first = FIRST_CAPACITY.min(self.cap);
+            if p.len() >= self.cap || !p.push(&axis_position_of(s), first) {
+                self.positions = None;
+            }
+        }
     }
 
     /// The record of the steps seen, its steps in an allocation of their
     /// exact size (for a record a sweep's axis cache may keep); None when
     /// there was no step.
     pub fn finish(self) -> Option<AxisRecord> {
-        self.finish_with(Kept::into_exact_steps)
+        self.finish_with(AxisSteps::exact)
     }
 
     /// [`AxisTracker::finish`] for a record used once and dropped: its
     /// steps stay in the buffer they grew in (no copy).
     pub fn finish_transient(self) -> Option<AxisRecord> {
-        self.finish_with(Kept::into_steps)
+        self.finish_with(|p| p)
     }
 
-    fn finish_with(
-        self,
-        steps: impl FnOnce(Kept<DenseStep<1>>) -> Option<Vec<DenseStep<1>>>,
-    ) -> Option<AxisRecord> {
+    fn finish_with(self, steps: impl FnOnce(AxisSteps) -> AxisSteps) -> Option<AxisRecord> {
         let x0 = self.x0?;
         let [x_range, p1, p2] = self.ranges.map(|r| r.range());
         Some(AxisRecord {
@@ -637,7 +627,7 @@ impl<const M: usize> AxisTracker<M> {
                 peak_p1: p1.1,
                 peak_p2: p2.1,
             },
-            positions: steps(self.positions),
+            positions: self.positions.map(steps),
         })
     }
 }
@@ -662,7 +652,7 @@ pub fn metrics_of_axes(a: &AxisRecord, b: &AxisRecord, spec: &MetricSpec) -> Fin
     let (Some(pa), Some(pb)) = (&a.positions, &b.positions) else {
         return Finished::Replay(Box::new(replay));
     };
-    for_each_common_interval(pa, pb, |s0, s1, sa, sb| {
+    for_each_common_interval(pa.iter(), pb.iter(), |s0, s1, sa, sb| {
         replay.observe_axes(s0, s1, sa, sb);
     });
     Finished::Metrics(replay.finish())

@@ -1,6 +1,7 @@
 //! The continuous solution over one accepted step.
 
 use nalgebra::SVector;
+use std::borrow::Borrow;
 
 /// Number of monomial coefficients: both methods have interpolants of
 /// degree ≤ 4 in θ.
@@ -267,27 +268,40 @@ impl<const N: usize> DenseStep<N> {
 /// Calls `f(s0, s1, a_step, b_step)` for each interval [s0, s1] between
 /// consecutive step ends of either of two step sequences covering the same
 /// span (both starting at the same t0 and ending at the same t_end), in
-/// order: the common refinement of two integrations' step grids.
-pub fn for_each_common_interval<const A: usize, const B: usize>(
-    a: &[DenseStep<A>],
-    b: &[DenseStep<B>],
+/// order: the common refinement of two integrations' step grids. The
+/// sequences are slices, or steps made as they are read (a record's
+/// compact form, [`crate::metrics::AxisSteps`]).
+pub fn for_each_common_interval<const A: usize, const B: usize, SA, SB>(
+    a: impl IntoIterator<Item = SA>,
+    b: impl IntoIterator<Item = SB>,
     mut f: impl FnMut(f64, f64, &DenseStep<A>, &DenseStep<B>),
-) {
-    let (mut i, mut j) = (0, 0);
-    let Some(mut t) = a.first().map(|s| s.t0()) else {
+) where
+    SA: Borrow<DenseStep<A>>,
+    SB: Borrow<DenseStep<B>>,
+{
+    let (mut a, mut b) = (a.into_iter(), b.into_iter());
+    let (Some(mut sa), Some(mut sb)) = (a.next(), b.next()) else {
         return;
     };
-    while let (Some(sa), Some(sb)) = (a.get(i), b.get(j)) {
-        let end = sa.t1().min(sb.t1());
+    let mut t = sa.borrow().t0();
+    loop {
+        let (ta, tb) = (sa.borrow().t1(), sb.borrow().t1());
+        let end = ta.min(tb);
         if end > t {
-            f(t, end, sa, sb);
+            f(t, end, sa.borrow(), sb.borrow());
             t = end;
         }
-        if sa.t1() <= end {
-            i += 1;
+        if ta <= end {
+            match a.next() {
+                Some(s) => sa = s,
+                None => return,
+            }
         }
-        if sb.t1() <= end {
-            j += 1;
+        if tb <= end {
+            match b.next() {
+                Some(s) => sb = s,
+                None => return,
+            }
         }
     }
 }

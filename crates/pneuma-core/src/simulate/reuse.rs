@@ -26,12 +26,13 @@ thread_local! {
     static KEY: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
 }
 
-/// Default byte budget of a sweep's [`AxisCache`]: 2 MiB, about 55 axis
-/// runs of 500 steps (72 bytes a step) or 550 of 50. On the 3^8 grid,
-/// planned, it integrates 716 axis runs instead of 13,122 (486 are
-/// distinct; 1,845 with least-recently-used eviction); 1 MiB would cost
-/// 2,412 and save little peak memory, which the steps of the axes being
-/// integrated and the allocator's fragmentation dominate.
+/// Default byte budget of a sweep's [`AxisCache`]: 2 MiB, about 80 axis
+/// runs of 500 steps (48 bytes a step, [`AxisSteps`](crate::metrics::AxisSteps))
+/// or 550 of 50. On the 3^8 grid, planned, on one thread, it holds every
+/// axis run until its last use (at most 1.6 MB in 270 entries: the 243
+/// B axes, which come back every 729 runs, and the 27 A axes of the
+/// current P1 x P2 block), so it integrates the 486 distinct ones; 1 MiB
+/// integrates 1,232, 768 KiB 1,881 (`examples/reuse_budget.rs`).
 pub const DEFAULT_REUSE_BUDGET: u64 = 2 << 20;
 
 /// Bytes an entry costs besides its kept steps: key, summary, counters,
@@ -40,8 +41,8 @@ const ENTRY_OVERHEAD: usize = 256;
 
 /// The bytes an entry holds, about.
 fn entry_bytes(key: &[u8], val: &AxisOutcome) -> usize {
-    let steps = val.record.positions.as_ref().map_or(0, |p| p.capacity());
-    key.len() + steps * std::mem::size_of::<crate::ode::DenseStep<1>>() + ENTRY_OVERHEAD
+    let steps = val.record.positions.as_ref().map_or(0, |p| p.bytes());
+    key.len() + steps + ENTRY_OVERHEAD
 }
 
 /// A kept outcome and the position of its next look-up ([`NEVER`] without
