@@ -11,7 +11,8 @@ The peak is measured by GNU time (`/usr/bin/time`, Debian package `time`):
 a child forked from Python inherits Python's own high-water mark in its
 ru_maxrss, which would hide the sweep's.
 
-    python benches/memory.py [--bin target/release/pneuma] [--threads 2] [--repeat 5] [--no-reuse]
+    python benches/memory.py [--bin target/release/pneuma] [--vs /tmp/pneuma-main0]
+                             [--threads 2] [--repeat 5] [--no-reuse]
 """
 
 import argparse
@@ -47,25 +48,31 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--no-reuse", action="store_true")
+    ap.add_argument("--vs", help="a second binary, run alternately with --bin")
     args = ap.parse_args()
     if not os.access(GNU_TIME, os.X_OK):
         raise SystemExit(f"{GNU_TIME} not found: install GNU time (apt install time)")
-    rss = {g: [] for g in GRIDS}
-    wall = {g: [] for g in GRIDS}
+    bins = [args.bin] + ([args.vs] if args.vs else [])
+    rss = {(b, g): [] for b in bins for g in GRIDS}
+    wall = {(b, g): [] for b in bins for g in GRIDS}
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(args.repeat):
-            for g in GRIDS:
-                m, s = run_once(args.bin, g, args.threads, os.path.join(tmp, g), not args.no_reuse)
-                rss[g].append(m)
-                wall[g].append(s)
+            for i, b in enumerate(bins):
+                for g in GRIDS:
+                    out = os.path.join(tmp, f"{i}-{g}")
+                    m, s = run_once(b, g, args.threads, out, not args.no_reuse)
+                    rss[(b, g)].append(m)
+                    wall[(b, g)].append(s)
     reuse = "off" if args.no_reuse else "on"
-    print(f"threads {args.threads}, reuse {reuse}, {args.repeat} runs each, medians")
-    print("| grid | peak RSS (MB) | wall (s) |\n|---|---|---|")
-    for g in GRIDS:
-        print(f"| {g} | {statistics.median(rss[g]):.2f} | {statistics.median(wall[g]):.2f} |")
-    ratios = [b / a for a, b in zip(rss[GRIDS[0]], rss[GRIDS[1]])]
-    print(f"peak RSS ratio 6561/729: median {statistics.median(ratios):.3f} "
-          f"(range {min(ratios):.3f}-{max(ratios):.3f})")
+    for b in bins:
+        print(f"{b}: threads {args.threads}, reuse {reuse}, {args.repeat} runs each, medians")
+        print("| grid | peak RSS (MB) | wall (s) |\n|---|---|---|")
+        for g in GRIDS:
+            print(f"| {g} | {statistics.median(rss[(b, g)]):.2f} "
+                  f"| {statistics.median(wall[(b, g)]):.2f} |")
+        ratios = [y / x for x, y in zip(rss[(b, GRIDS[0])], rss[(b, GRIDS[1])])]
+        print(f"peak RSS ratio 6561/729: median {statistics.median(ratios):.3f} "
+              f"(range {min(ratios):.3f}-{max(ratios):.3f})")
 
 
 if __name__ == "__main__":
