@@ -147,7 +147,8 @@ fn a_planned_cache_keeps_what_comes_back_soonest_and_ends_empty() {
         assert!(planned == full, "lanes {lanes:?}");
         let (hits, misses) = cache.counts();
         // The same 100 kB, told the order: fewer integrations than by
-        // recency (261 against 397), and at least one per distinct axis.
+        // recency (164 planned on one thread with 48-byte steps), and at
+        // least one per distinct axis.
         assert!(
             misses >= 54 && 4 * misses < 3 * lru_misses,
             "{misses} misses planned, {lru_misses} lru, lanes {lanes:?}"

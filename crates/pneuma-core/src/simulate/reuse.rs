@@ -63,44 +63,54 @@ struct Entries {
 const NEVER: u32 = u32::MAX;
 
 /// The order of the look-ups a sweep will make, known before it starts:
-/// for each key (by its hash), the positions of its look-ups in run order
-/// (A then B of each simulation), and how many of them were made so far.
-/// A colliding hash, or look-ups out of order, only mislead the policy,
-/// never a result: the map itself is keyed on the whole key.
+/// for each look-up (A then B of each simulation, in run order) the
+/// position of the next look-up of the same key, and for each key (by its
+/// hash) the position of its next look-up still to come. 4 bytes a
+/// look-up and 16 a key, in two allocations (a list of positions per key
+/// cost 92 kB on the 3^8 grid, against 70). A colliding hash, or look-ups
+/// out of order, only mislead the policy, never a result: the map itself
+/// is keyed on the whole key.
 struct Plan {
-    uses: HashMap<u64, (Vec<u32>, usize)>,
+    next: Vec<u32>,
+    coming: HashMap<u64, u32>,
 }
 
 impl Plan {
     fn new(hashes: impl IntoIterator<Item = u64>) -> Plan {
-        let mut uses: HashMap<u64, (Vec<u32>, usize)> = HashMap::new();
+        let mut next = Vec::new();
+        let mut coming = HashMap::new();
+        // The last look-up of each key so far, while the plan is made.
+        let mut last: HashMap<u64, u32> = HashMap::new();
         for (at, h) in hashes.into_iter().enumerate() {
-            let at = u32::try_from(at).unwrap_or(NEVER - 1);
-            uses.entry(h).or_default().0.push(at);
+            let Ok(at) = u32::try_from(at) else { break };
+            if at == NEVER {
+                break;
+            }
+            next.push(NEVER);
+            match last.insert(h, at) {
+                Some(before) => next[before as usize] = at,
+                None => _ = coming.insert(h, at),
+            }
         }
-        for (at, _) in uses.values_mut() {
-            at.shrink_to_fit();
-        }
-        Plan { uses }
+        next.shrink_to_fit();
+        coming.shrink_to_fit();
+        Plan { next, coming }
     }
 
     /// Counts a look-up of `key`, and gives the position of its next one.
     fn look_up(&mut self, key: &[u8]) -> u32 {
-        match self.uses.get_mut(&key_hash(key)) {
-            Some((at, seen)) => {
-                *seen += 1;
-                at.get(*seen).copied().unwrap_or(NEVER)
-            }
-            None => NEVER,
+        let Some(at) = self.coming.get_mut(&key_hash(key)) else {
+            return NEVER;
+        };
+        if let Some(&after) = self.next.get(*at as usize) {
+            *at = after;
         }
+        *at
     }
 
     /// The position of the next look-up of `key` still to come.
     fn next_use(&self, key: &[u8]) -> u32 {
-        self.uses
-            .get(&key_hash(key))
-            .and_then(|(at, seen)| at.get(*seen).copied())
-            .unwrap_or(NEVER)
+        self.coming.get(&key_hash(key)).copied().unwrap_or(NEVER)
     }
 }
 
