@@ -26,12 +26,13 @@ thread_local! {
     static KEY: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
 }
 
-/// Default byte budget of a sweep's [`AxisCache`]: 2 MiB, about 55 axis
-/// runs of 500 steps (72 bytes a step) or 550 of 50. On the 3^8 grid,
-/// planned, it integrates 716 axis runs instead of 13,122 (486 are
-/// distinct; 1,845 with least-recently-used eviction); 1 MiB would cost
-/// 2,412 and save little peak memory, which the steps of the axes being
-/// integrated and the allocator's fragmentation dominate.
+/// Default byte budget of a sweep's [`AxisCache`]: 2 MiB, about 80 axis
+/// runs of 500 steps (48 bytes a step, [`AxisSteps`](crate::metrics::AxisSteps))
+/// or 550 of 50. On the 3^8 grid, planned, on one thread, it holds every
+/// axis run until its last use (at most 1.6 MB in 270 entries: the 243
+/// B axes, which come back every 729 runs, and the 27 A axes of the
+/// current P1 x P2 block), so it integrates the 486 distinct ones; 1 MiB
+/// integrates 1,232, 768 KiB 1,881 (`examples/reuse_budget.rs`).
 pub const DEFAULT_REUSE_BUDGET: u64 = 2 << 20;
 
 /// Bytes an entry costs besides its kept steps: key, summary, counters,
@@ -40,8 +41,8 @@ const ENTRY_OVERHEAD: usize = 256;
 
 /// The bytes an entry holds, about.
 fn entry_bytes(key: &[u8], val: &AxisOutcome) -> usize {
-    let steps = val.record.positions.as_ref().map_or(0, |p| p.capacity());
-    key.len() + steps * std::mem::size_of::<crate::ode::DenseStep<1>>() + ENTRY_OVERHEAD
+    let steps = val.record.positions.as_ref().map_or(0, |p| p.bytes());
+    key.len() + steps + ENTRY_OVERHEAD
 }
 
 /// A kept outcome and the position of its next look-up ([`NEVER`] without
@@ -62,44 +63,54 @@ struct Entries {
 const NEVER: u32 = u32::MAX;
 
 /// The order of the look-ups a sweep will make, known before it starts:
-/// for each key (by its hash), the positions of its look-ups in run order
-/// (A then B of each simulation), and how many of them were made so far.
-/// A colliding hash, or look-ups out of order, only mislead the policy,
-/// never a result: the map itself is keyed on the whole key.
+/// for each look-up (A then B of each simulation, in run order) the
+/// position of the next look-up of the same key, and for each key (by its
+/// hash) the position of its next look-up still to come. 4 bytes a
+/// look-up and 16 a key, in two allocations (a list of positions per key
+/// cost 92 kB on the 3^8 grid, against 70). A colliding hash, or look-ups
+/// out of order, only mislead the policy, never a result: the map itself
+/// is keyed on the whole key.
 struct Plan {
-    uses: HashMap<u64, (Vec<u32>, usize)>,
+    next: Vec<u32>,
+    coming: HashMap<u64, u32>,
 }
 
 impl Plan {
     fn new(hashes: impl IntoIterator<Item = u64>) -> Plan {
-        let mut uses: HashMap<u64, (Vec<u32>, usize)> = HashMap::new();
+        let mut next = Vec::new();
+        let mut coming = HashMap::new();
+        // The last look-up of each key so far, while the plan is made.
+        let mut last: HashMap<u64, u32> = HashMap::new();
         for (at, h) in hashes.into_iter().enumerate() {
-            let at = u32::try_from(at).unwrap_or(NEVER - 1);
-            uses.entry(h).or_default().0.push(at);
+            let Ok(at) = u32::try_from(at) else { break };
+            if at == NEVER {
+                break;
+            }
+            next.push(NEVER);
+            match last.insert(h, at) {
+                Some(before) => next[before as usize] = at,
+                None => _ = coming.insert(h, at),
+            }
         }
-        for (at, _) in uses.values_mut() {
-            at.shrink_to_fit();
-        }
-        Plan { uses }
+        next.shrink_to_fit();
+        coming.shrink_to_fit();
+        Plan { next, coming }
     }
 
     /// Counts a look-up of `key`, and gives the position of its next one.
     fn look_up(&mut self, key: &[u8]) -> u32 {
-        match self.uses.get_mut(&key_hash(key)) {
-            Some((at, seen)) => {
-                *seen += 1;
-                at.get(*seen).copied().unwrap_or(NEVER)
-            }
-            None => NEVER,
+        let Some(at) = self.coming.get_mut(&key_hash(key)) else {
+            return NEVER;
+        };
+        if let Some(&after) = self.next.get(*at as usize) {
+            *at = after;
         }
+        *at
     }
 
     /// The position of the next look-up of `key` still to come.
     fn next_use(&self, key: &[u8]) -> u32 {
-        self.uses
-            .get(&key_hash(key))
-            .and_then(|(at, seen)| at.get(*seen).copied())
-            .unwrap_or(NEVER)
+        self.coming.get(&key_hash(key)).copied().unwrap_or(NEVER)
     }
 }
 
