@@ -57,8 +57,9 @@ fn a_long_dopri5_run_keeps_flat_memory_and_the_one_pass_metrics() {
     let steps = |v: &serde_json::Value| v["steps"].as_u64().unwrap();
     assert!(steps(&short) > 150_000, "{}", steps(&short));
     assert!(steps(&long) > 3 * steps(&short), "{}", steps(&long));
-    // Every step kept would be >= 72 bytes a step of axis A: 11 MB more
-    // for the short horizon than the cap's 4.5 MiB, 50 MB more for the long.
+    // Every step kept would cost axis A 48 bytes (`AxisSteps`): over 7 MB
+    // for the short horizon against the cap's 3 MiB, and over three times
+    // that for the long one.
     assert!(
         rss_long < rss_short + 3 * 1024,
         "peak RSS {rss_long} KiB at t_end 2 against {rss_short} KiB at 0.5"
