@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from typing import Any, List, Optional, Sequence, Tuple
+from typing import Any, Callable, List, Optional, Sequence, Tuple
 
 from . import _pneuma
 from ._pneuma import Study, SweepResult
@@ -56,18 +56,24 @@ _PARSED: "OrderedDict[Tuple[str, str], Study]" = OrderedDict()
 _PARSED_KEEP = 4
 
 
+def _remembered(memo: "OrderedDict[Any, Any]", key: Any, make: Callable[[], Any]) -> Any:
+    """``memo[key]``, made by ``make()`` the first time; the ``_PARSED_KEEP``
+    most recently used keys are kept."""
+    value = memo.get(key)
+    if value is None:
+        value = make()
+        memo[key] = value
+        while len(memo) > _PARSED_KEEP:
+            memo.popitem(last=False)
+    else:
+        memo.move_to_end(key)
+    return value
+
+
 def _parsed(study_toml: str, study_dir: str) -> Study:
     """The study of this text and folder, parsed once per worker process."""
     key = (study_toml, study_dir)
-    study = _PARSED.get(key)
-    if study is None:
-        study = Study.from_toml_text(study_toml, study_dir)
-        _PARSED[key] = study
-        while len(_PARSED) > _PARSED_KEEP:
-            _PARSED.popitem(last=False)
-    else:
-        _PARSED.move_to_end(key)
-    return study
+    return _remembered(_PARSED, key, lambda: Study.from_toml_text(study_toml, study_dir))
 
 
 def run_chunk(
@@ -92,14 +98,7 @@ _PLANS: "OrderedDict[Tuple[str, str, int], List[List[int]]]" = OrderedDict()
 def _plan(study: Study, parts: int) -> List[List[int]]:
     """``_pneuma.sweep_plan(study, parts)``, made once per study and count."""
     key = (study.toml, str(study.dir), parts)
-    plan = _PLANS.get(key)
-    if plan is None:
-        plan = _pneuma.sweep_plan(study, parts)
-        _PLANS[key] = plan
-        while len(_PLANS) > _PARSED_KEEP:
-            _PLANS.popitem(last=False)
-    else:
-        _PLANS.move_to_end(key)
+    plan = _remembered(_PLANS, key, lambda: _pneuma.sweep_plan(study, parts))
     return [list(part) for part in plan]
 
 
