@@ -287,16 +287,25 @@ fn grouped_mapped<T: Send, E>(
         WAITING_PER_THREAD.div_ceil(per_group),
         |g| {
             let runs = groups[g].clone();
-            runs.map(|run| {
-                map(match spec_of(run) {
-                    Some(spec) => run_one_with(study, &spec, cache),
-                    None => unknown_run(study, run),
-                })
-            })
-            .collect::<Vec<T>>()
+            runs.map(|run| map(record_of(study, run, spec_of(run).as_ref(), cache)))
+                .collect::<Vec<T>>()
         },
         |_, mapped| mapped.into_iter().try_for_each(&mut sink),
     )
+}
+
+/// The record of run `run` simulated on its own ([`run_one_with`]), or a
+/// failed one when `spec_of` did not know the run (`spec` None).
+fn record_of(
+    study: &Study,
+    run: usize,
+    spec: Option<&RunSpec>,
+    cache: Option<&AxisCache>,
+) -> RunRecord {
+    match spec {
+        Some(spec) => run_one_with(study, spec, cache),
+        None => unknown_run(study, run),
+    }
 }
 
 /// Runs the 1-based runs `todo` of a study in parallel and calls `sink`
@@ -335,12 +344,7 @@ fn one_by_one_mapped<T: Send, E>(
 ) -> Result<(), E> {
     run_indexed(
         todo,
-        |run| {
-            map(match spec_of(run) {
-                Some(spec) => run_one_with(study, &spec, cache),
-                None => unknown_run(study, run),
-            })
-        },
+        |run| map(record_of(study, run, spec_of(run).as_ref(), cache)),
         |_, t| sink(t),
     )
 }
@@ -433,10 +437,7 @@ fn run_batch(
     let Ok(results) = std::panic::catch_unwind(batch) else {
         return specs
             .iter()
-            .map(|(run, spec)| match spec {
-                Some(spec) => run_one_with(study, spec, cache),
-                None => unknown_run(study, *run),
-            })
+            .map(|(run, spec)| record_of(study, *run, spec.as_ref(), cache))
             .collect();
     };
     let mut slots = slots.into_iter();

@@ -92,14 +92,17 @@ enum Runs {
     InParallel,
 }
 
+/// The key tree of a study's TOML text.
+fn parse_table(text: &str) -> Result<Table, ConfigError> {
+    text.parse()
+        .map_err(|e: toml::de::Error| ConfigError::Syntax(e.to_string().trim_end().to_string()))
+}
+
 impl Study {
     /// Parses and validates a study from TOML text. `dir` resolves a csv
     /// design's relative path.
     pub fn from_toml(text: &str, dir: &std::path::Path) -> Result<Study, ConfigError> {
-        let table: Table = text.parse().map_err(|e: toml::de::Error| {
-            ConfigError::Syntax(e.to_string().trim_end().to_string())
-        })?;
-        Self::from_table(table, dir)
+        Self::from_table(parse_table(text)?, dir)
     }
 
     /// Reads a study file from disk: [`from_toml`](Self::from_toml), each
@@ -111,11 +114,8 @@ impl Study {
             path: path.display().to_string(),
             reason,
         })?;
-        let table: Table = text.parse().map_err(|e: toml::de::Error| {
-            ConfigError::Syntax(e.to_string().trim_end().to_string())
-        })?;
         let dir = path.parent().unwrap_or(std::path::Path::new("."));
-        Self::checked(table, dir, Runs::InParallel)
+        Self::checked(parse_table(&text)?, dir, Runs::InParallel)
     }
 
     /// Validates a study given as a key tree (TOML table, Python dict).
