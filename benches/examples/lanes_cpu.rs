@@ -13,8 +13,8 @@
 //! `cargo run --release -p pneuma-bench --example lanes_cpu [STEP] [REPS]`
 
 use pneuma_core::model::{PneumaticModel, N_STATIC};
-use pneuma_core::ode::{integrate, integrate_lanes, Isa, LaneProblem};
-use pneuma_core::simulate::{joint_on_lanes, joint_options, simulate_many};
+use pneuma_core::ode::{integrate, integrate_lanes, Isa};
+use pneuma_core::simulate::{joint_on_lanes, joint_problem, simulate_many};
 use std::hint::black_box;
 use std::ops::ControlFlow;
 
@@ -51,13 +51,7 @@ fn main() {
     let problems: Vec<_> = systems
         .iter()
         .zip(&physical)
-        .map(|(system, p)| LaneProblem {
-            system,
-            t0: 0.0,
-            y0: system.initial_state(),
-            t_end: p.simulation.t_end,
-            options: joint_options::<N_STATIC>(&p.simulation),
-        })
+        .map(|(system, p)| joint_problem(system, &p.simulation))
         .collect();
     let method = physical[0].simulation.method;
     measure(

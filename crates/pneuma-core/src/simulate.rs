@@ -298,6 +298,21 @@ pub fn joint_options<const N: usize>(sim: &crate::params::Simulation) -> SolverO
         .with_max_steps(sim.max_steps)
 }
 
+/// The joint model `system` of `sim`'s run as a problem for the lanes:
+/// from its initial state at t = 0 to t_end, with [`joint_options`].
+pub fn joint_problem<'a, const N: usize>(
+    system: &'a PneumaticModel<N>,
+    sim: &crate::params::Simulation,
+) -> crate::ode::LaneProblem<'a, N, PneumaticModel<N>> {
+    crate::ode::LaneProblem {
+        system,
+        t0: 0.0,
+        y0: system.initial_state(),
+        t_end: sim.t_end,
+        options: joint_options::<N>(sim),
+    }
+}
+
 /// The metrics of a joint run of `p` from the `tracker` that saw all its
 /// steps; when they were too many to keep, the same steps again (the
 /// integration repeated) for the settling and rise times. Shared by the

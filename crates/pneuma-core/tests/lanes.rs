@@ -10,7 +10,7 @@ use pneuma_core::model::{PneumaticModel, N_LAG, N_STATIC};
 use pneuma_core::ode::{integrate, integrate_lanes, Isa, LaneProblem, Method};
 use pneuma_core::params::Profile;
 use pneuma_core::simulate::{
-    joint_on_lanes, joint_options, simulate_many, simulate_reusing, AxisCache, DEFAULT_REUSE_BUDGET,
+    joint_on_lanes, joint_problem, simulate_many, simulate_reusing, AxisCache, DEFAULT_REUSE_BUDGET,
 };
 use pneuma_core::{simulate, Params, Run, SimulationError};
 use std::ops::ControlFlow;
@@ -256,13 +256,7 @@ where
     let problems: Vec<LaneProblem<'_, N, PneumaticModel<N>>> = systems
         .iter()
         .zip(designs)
-        .map(|(system, p)| LaneProblem {
-            system,
-            t0: 0.0,
-            y0: system.initial_state(),
-            t_end: p.simulation.t_end,
-            options: joint_options::<N>(&p.simulation),
-        })
+        .map(|(system, p)| joint_problem(system, &p.simulation))
         .collect();
     let method = designs[0].simulation.method;
     let scalar: Vec<(Vec<String>, String)> = problems

@@ -6,7 +6,7 @@
 //! system.
 
 use super::super::split::Clock;
-use super::super::{joint_metrics, joint_options, Run, SimulationError};
+use super::super::{joint_metrics, joint_problem, Run, SimulationError};
 use crate::metrics::{MetricsTracker, POSITION_CAP};
 use crate::model::{PneumaticModel, N_LAG, N_STATIC};
 use crate::ode::{integrate_lanes, Isa, LaneProblem, Method};
@@ -138,13 +138,7 @@ where
     let members: Vec<&Member<'_, N>> = group.iter().map(|&i| &members[i]).collect();
     let problems: Vec<LaneProblem<'_, N, PneumaticModel<N>>> = members
         .iter()
-        .map(|m| LaneProblem {
-            system: &m.system,
-            t0: 0.0,
-            y0: m.system.initial_state(),
-            t_end: m.params.simulation.t_end,
-            options: joint_options::<N>(&m.params.simulation),
-        })
+        .map(|m| joint_problem(&m.system, &m.params.simulation))
         .collect();
     let mut trackers: Vec<MetricsTracker<N>> = members
         .iter()
