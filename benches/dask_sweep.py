@@ -20,12 +20,16 @@ median wall times, their ratio and the median of the ratios of each pair
 (a local sweep and the dask sweep after it).
 
 ``--parts`` then times the parts of the dask sweep, as the sweep does them
-but one by one (medians over the repeats, in ms from the submit): the
-client's plan and submit, each chunk's start, wall and CPU time on its
+but one by one (medians over the repeats, in ms from the send): the
+client's plan, each chunk's start, wall and CPU time on its
 worker, the bytes that come back, the gather and the client's finish;
 beside them the local sweep's wall and CPU time (every thread).
 
-    python benches/dask_sweep.py [studies/grid-6561.toml] [--repeats 5] [--chunk-size N] [--no-reuse] [--parts]
+``--vs-tasks`` also times the default chunks sent as tasks and gathered
+(``run_tasks``, the way before ``run_direct``) in the same loop;
+``--tasks`` makes ``--parts`` time that way.
+
+    python benches/dask_sweep.py [studies/grid-6561.toml] [--repeats 5] [--chunk-size N] [--no-reuse] [--parts [--tasks]] [--vs-tasks]
 """
 
 import argparse
@@ -54,6 +58,17 @@ def timed_chunk(text, folder, runs, threads, reuse):
     return packed, start, time.perf_counter() - start, time.process_time() - cpu
 
 
+def tasks_sweep(study, client, reuse):
+    """``pneuma.distributed.sweep`` with the default chunks as tasks
+    (``run_tasks``: submit, then gather through the scheduler)."""
+    from pneuma import _pneuma
+
+    chunks = pneuma.distributed.default_chunks(study, client)
+    packed = pneuma.distributed.run_tasks(
+        client, chunks, (study.toml, str(study.dir)), 1, reuse)
+    return _pneuma.finish_packed(study, packed, None, False, reuse)
+
+
 def parts(study, client, args, reuse):
     """The parts of a dask sweep (see the module doc), medians over the repeats."""
     from pneuma import _pneuma
@@ -70,17 +85,17 @@ def parts(study, client, args, reuse):
         else:
             chunks = pneuma.distributed.chunks(study.run_numbers, args.chunk_size)
         t1 = time.perf_counter()
-        n = len(chunks)
-        futures = client.map(timed_chunk, [study.toml] * n, [str(study.dir)] * n, chunks,
-                             [1] * n, [reuse] * n, pure=False)
-        t2 = time.perf_counter()
-        done = client.gather(futures)
+        # The sweep's own way (run_direct for the default chunks), but
+        # timing each chunk on its worker.
+        send = pneuma.distributed.run_tasks if args.chunk_size or args.tasks else \
+            pneuma.distributed.run_direct
+        done = send(client, chunks, (study.toml, str(study.dir)), 1, reuse, timed_chunk)
         t3 = time.perf_counter()
         packed = [d[0] for d in done]
         _pneuma.finish_packed(study, packed, None, False, reuse)
         t4 = time.perf_counter()
         row.update({
-            "plan": t1 - t0, "submit": t2 - t1,
+            "plan": t1 - t0,
             "first chunk start": min(d[1] for d in done) - t1,
             "last chunk start": max(d[1] for d in done) - t1,
             "chunk wall (longest)": max(d[2] for d in done),
@@ -101,6 +116,11 @@ def main():
     ap.add_argument("--chunk-size", type=int, default=None)
     ap.add_argument("--no-reuse", action="store_true")
     ap.add_argument("--parts", action="store_true")
+    ap.add_argument("--tasks", action="store_true",
+                    help="--parts times the default chunks as tasks (run_tasks)")
+    ap.add_argument("--vs-tasks", action="store_true",
+                    help="also time the default chunks as tasks and gather (the way before "
+                         "run_direct), interleaved with the other two")
     args = ap.parse_args()
     reuse = not args.no_reuse
 
@@ -109,15 +129,20 @@ def main():
                       dashboard_address=None) as cluster, Client(cluster) as client:
         client.run(lambda: __import__("pneuma") and None)  # warm imports
         pneuma.distributed.sweep(study, client, args.chunk_size, threads_per_task=1, reuse=reuse)
-        local_t, dask_t = [], []
+        local_t, dask_t, tasks_t = [], [], []
         for _ in range(args.repeats):
             t, local = timed(lambda: pneuma.sweep(study, threads=2, reuse=reuse))
             local_t.append(t)
             t, dist = timed(lambda: pneuma.distributed.sweep(
                 study, client, args.chunk_size, threads_per_task=1, reuse=reuse))
             dask_t.append(t)
+            if args.vs_tasks:
+                t, tasked = timed(lambda: tasks_sweep(study, client, reuse))
+                tasks_t.append(t)
         a, b = local.to_pandas(), dist.to_pandas()
         same = a.equals(b) and local.rows == dist.rows
+        if args.vs_tasks:
+            same = same and a.equals(tasked.to_pandas()) and local.rows == tasked.rows
         if args.parts:
             parts(study, client, args, reuse)
     lm, dm = statistics.median(local_t), statistics.median(dask_t)
@@ -130,6 +155,11 @@ def main():
     print(f"dask 2 workers:  median {dm:.3f} s (min {min(dask_t):.3f}, max {max(dask_t):.3f})")
     print(f"dask / local = {dm / lm:.3f} (median of paired ratios {paired:.3f}); "
           f"identical runs tables: {same}")
+    if tasks_t:
+        tm = statistics.median(tasks_t)
+        tp = statistics.median(t / l for t, l in zip(tasks_t, local_t))
+        print(f"dask as tasks:   median {tm:.3f} s (min {min(tasks_t):.3f}, max {max(tasks_t):.3f}); "
+              f"tasks / local = {tm / lm:.3f} (median of paired ratios {tp:.3f})")
     if not same:
         raise SystemExit("the dask sweep's runs differ from the local sweep's")
 

@@ -13,11 +13,20 @@ client gathers them in run order straight into the Rust analysis (the
 runs.csv columns filled on a second thread beside it), so the result
 equals ``pneuma.sweep(study)`` on one machine.
 
+The default chunks (one per worker thread: the scheduler has nothing to
+balance) go straight to their workers in one ``client.run`` and come
+back in its reply (``run_direct``): a task and its gather cost about 10
+ms of messages more (submit, task-finished, key-in-memory, gather through
+the scheduler). Each chunk still runs on a thread of its worker's task
+executor, and a chunk whose worker fails or left is run again as a task.
+Chunks of a given ``chunk_size`` are tasks, balanced by the scheduler.
+
 dask is optional: ``pip install 'pneuma[distributed]'``.
 """
 
 from __future__ import annotations
 
+import asyncio
 import math
 from collections import OrderedDict
 from typing import Any, Callable, List, Optional, Sequence, Tuple
@@ -29,6 +38,8 @@ __all__ = [
     "sweep",
     "chunks",
     "run_chunk",
+    "run_direct",
+    "run_tasks",
     "sensitivity",
     "sensitivity_chunk",
     "optimize",
@@ -125,9 +136,9 @@ def sweep(
     reuse: bool = True,
 ) -> SweepResult:
     """Runs ``study`` on the workers of ``client`` (a ``dask.distributed.Client``)
-    in chunks of ``chunk_size`` consecutive runs (default:
-    ``default_chunks``, one per worker thread) and analyses the gathered
-    runs.
+    in chunks of ``chunk_size`` consecutive runs, as tasks (default:
+    ``default_chunks``, one per worker thread, sent straight to the
+    workers by ``run_direct``) and analyses the gathered runs.
 
     ``threads_per_task`` sizes each task's rayon pool (default: all cores of
     the worker). ``reuse=False`` simulates every axis in full (as
@@ -137,27 +148,94 @@ def sweep(
     """
     if not isinstance(study, Study):
         raise TypeError("study must be a pneuma.Study")
+    args = (study.toml, str(study.dir))
     if chunk_size is None:
-        parts = default_chunks(study, client)
+        packed = run_direct(client, default_chunks(study, client), args, threads_per_task, reuse)
     else:
         parts = chunks(study.run_numbers, chunk_size)
+        packed = run_tasks(client, parts, args, threads_per_task, reuse)
+    # Each chunk is in run order; finish_packed merges them.
+    return _pneuma.finish_packed(study, packed, None, check_full, reuse)
+
+
+def run_tasks(
+    client: Any,
+    parts: List[List[int]],
+    args: Tuple[Any, ...],
+    threads: Optional[int],
+    reuse: bool,
+    chunk: Callable[..., Any] = run_chunk,
+) -> List[Any]:
+    """``chunk(*args, part, threads, reuse)`` of every part as dask tasks,
+    their results in the order of ``parts``."""
     n = len(parts)
     # One message to the scheduler for every chunk (each submit is its own
     # message, and the client sends at most one every 10 ms, so a second
     # chunk started that much later); the scheduler gives each idle worker
     # thread one.
-    futures = client.map(
-        run_chunk,
-        [study.toml] * n,
-        [str(study.dir)] * n,
-        parts,
-        [threads_per_task] * n,
-        [reuse] * n,
-        pure=False,
+    columns = [[a] * n for a in args]
+    futures = client.map(chunk, *columns, parts, [threads] * n, [reuse] * n, pure=False)
+    return client.gather(futures)
+
+
+def run_direct(
+    client: Any,
+    parts: List[List[int]],
+    args: Tuple[Any, ...],
+    threads: Optional[int],
+    reuse: bool,
+    chunk: Callable[..., Any] = run_chunk,
+) -> List[Any]:
+    """``run_tasks``'s results, the parts dealt to the worker threads in
+    turn (the first part to the first thread of the first worker, ...) and
+    sent in one ``client.run``: no task, no gather. A part whose worker
+    fails (or is gone) is run again by ``run_tasks``, so an error of the
+    chunk itself is raised from there."""
+    slots = [w for w, n in client.nthreads().items() for _ in range(n)]
+    if not slots:
+        return run_tasks(client, parts, args, threads, reuse, chunk)
+    dealt: "OrderedDict[str, List[int]]" = OrderedDict()
+    for i in range(len(parts)):
+        dealt.setdefault(slots[i % len(slots)], []).append(i)
+    mine = {w: [parts[i] for i in ix] for w, ix in dealt.items()}
+    replies = client.run(
+        _run_here, chunk, args, mine, threads, reuse, workers=list(dealt), on_error="return"
     )
-    # Each chunk is in run order; finish_packed merges them.
-    packed = client.gather(futures)
-    return _pneuma.finish_packed(study, packed, None, check_full, reuse)
+    results: List[Any] = [None] * len(parts)
+    again = []
+    for w, ix in dealt.items():
+        reply = replies.get(w)
+        if isinstance(reply, list) and len(reply) == len(ix):
+            for i, result in zip(ix, reply):
+                results[i] = result
+        else:
+            again.extend(ix)
+    if again:
+        redone = run_tasks(client, [parts[i] for i in again], args, threads, reuse, chunk)
+        for i, result in zip(again, redone):
+            results[i] = result
+    return results
+
+
+async def _run_here(
+    chunk: Callable[..., Any],
+    args: Tuple[Any, ...],
+    mine: dict,
+    threads: Optional[int],
+    reuse: bool,
+    dask_worker: Any = None,
+) -> List[Any]:
+    """Worker side of ``run_direct``: this worker's parts, each on a
+    thread of its task executor (as a task would run; the event loop stays
+    free), their results in order."""
+    loop = asyncio.get_running_loop()
+    executor = dask_worker.executors["default"]
+    return await asyncio.gather(
+        *(
+            loop.run_in_executor(executor, chunk, *args, part, threads, reuse)
+            for part in mine.get(dask_worker.address, [])
+        )
+    )
 
 
 def sensitivity_chunk(
