@@ -80,16 +80,19 @@ def parts(study, client, args, reuse):
         row = {"local sweep wall": time.perf_counter() - t,
                "local sweep CPU": time.process_time() - cpu}
         t0 = time.perf_counter()
+        nthreads = client.nthreads()
         if args.chunk_size is None:
-            chunks = pneuma.distributed.default_chunks(study, client)
+            chunks = pneuma.distributed.default_chunks(study, client, nthreads)
         else:
             chunks = pneuma.distributed.chunks(study.run_numbers, args.chunk_size)
         t1 = time.perf_counter()
         # The sweep's own way (run_direct for the default chunks), but
         # timing each chunk on its worker.
-        send = pneuma.distributed.run_tasks if args.chunk_size or args.tasks else \
-            pneuma.distributed.run_direct
-        done = send(client, chunks, (study.toml, str(study.dir)), 1, reuse, timed_chunk)
+        how = (client, chunks, (study.toml, str(study.dir)), 1, reuse, timed_chunk)
+        if args.chunk_size or args.tasks:
+            done = pneuma.distributed.run_tasks(*how)
+        else:
+            done = pneuma.distributed.run_direct(*how, nthreads=nthreads)
         t3 = time.perf_counter()
         packed = [d[0] for d in done]
         _pneuma.finish_packed(study, packed, None, False, reuse)

@@ -113,10 +113,15 @@ def _plan(study: Study, parts: int) -> List[List[int]]:
     return [list(part) for part in plan]
 
 
-def default_chunks(study: Study, client: Any) -> List[List[int]]:
-    """``CHUNKS_PER_THREAD`` chunks for every worker thread of ``client``,
-    each in run order, those runs together that share axis runs."""
-    threads = sum(client.nthreads().values()) or 1
+def default_chunks(
+    study: Study, client: Any, nthreads: Optional[dict] = None
+) -> List[List[int]]:
+    """``CHUNKS_PER_THREAD`` chunks for every worker thread of ``client``
+    (``nthreads`` as ``client.nthreads()``, asked when not given), each in
+    run order, those runs together that share axis runs."""
+    if nthreads is None:
+        nthreads = client.nthreads()
+    threads = sum(nthreads.values()) or 1
     return _plan(study, CHUNKS_PER_THREAD * threads)
 
 
@@ -150,7 +155,10 @@ def sweep(
         raise TypeError("study must be a pneuma.Study")
     args = (study.toml, str(study.dir))
     if chunk_size is None:
-        packed = run_direct(client, default_chunks(study, client), args, threads_per_task, reuse)
+        # One question to the scheduler (a round trip) for both.
+        nthreads = client.nthreads()
+        parts = default_chunks(study, client, nthreads)
+        packed = run_direct(client, parts, args, threads_per_task, reuse, nthreads=nthreads)
     else:
         parts = chunks(study.run_numbers, chunk_size)
         packed = run_tasks(client, parts, args, threads_per_task, reuse)
@@ -185,13 +193,17 @@ def run_direct(
     threads: Optional[int],
     reuse: bool,
     chunk: Callable[..., Any] = run_chunk,
+    nthreads: Optional[dict] = None,
 ) -> List[Any]:
     """``run_tasks``'s results, the parts dealt to the worker threads in
-    turn (the first part to the first thread of the first worker, ...) and
-    sent in one ``client.run``: no task, no gather. A part whose worker
-    fails (or is gone) is run again by ``run_tasks``, so an error of the
-    chunk itself is raised from there."""
-    slots = [w for w, n in client.nthreads().items() for _ in range(n)]
+    turn (the first part to the first thread of the first worker, ...;
+    ``nthreads`` as ``client.nthreads()``, asked when not given) and sent
+    in one ``client.run``: no task, no gather. A part whose worker fails
+    (or is gone) is run again by ``run_tasks``, so an error of the chunk
+    itself is raised from there."""
+    if nthreads is None:
+        nthreads = client.nthreads()
+    slots = [w for w, n in nthreads.items() for _ in range(n)]
     if not slots:
         return run_tasks(client, parts, args, threads, reuse, chunk)
     dealt: "OrderedDict[str, List[int]]" = OrderedDict()
