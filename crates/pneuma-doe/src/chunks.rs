@@ -252,15 +252,25 @@ impl<'a> PackedSim<'a> {
     }
 }
 
+/// The encoding of packed chunks: bincode with variable-length integers
+/// (run numbers, lengths, counters and codes take a byte or three, not
+/// eight; a float keeps its eight bytes, its bits): on the 6,561 grid a
+/// run packs into about 190 bytes instead of 234, which is less to send
+/// back from a worker.
+fn packing() -> impl bincode::Options {
+    bincode::DefaultOptions::new()
+}
+
 /// Runs `runs` as [`for_each_in_subset`] does and packs their records,
 /// in the order given, into bytes that [`Gather::unpack`] reads back bit
-/// for bit (bincode; no number goes through text).
+/// for bit ([`packing`]; no number goes through text).
 pub fn run_packed(study: &Study, runs: &[usize], reuse: bool) -> Result<Vec<u8>, ChunkError> {
+    use bincode::Options;
     let mut out = Vec::new();
     let mut failed = None;
     for_each_in_subset(study, runs, reuse, |rec| {
         let sims: Vec<PackedSim> = rec.sims.iter().map(PackedSim::of).collect();
-        if let Err(e) = bincode::serialize_into(&mut out, &(rec.run as u64, sims)) {
+        if let Err(e) = packing().serialize_into(&mut out, &(rec.run as u64, sims)) {
             failed.get_or_insert(ChunkError::BadPack(e.to_string()));
         }
     })?;
@@ -431,8 +441,10 @@ fn decode(study: &Study, rest: &mut &[u8]) -> Result<Option<RunRecord>, ChunkErr
     if rest.is_empty() {
         return Ok(None);
     }
-    let (run, sims): (u64, Vec<PackedSim>) =
-        bincode::deserialize_from(rest).map_err(|e| ChunkError::BadPack(e.to_string()))?;
+    use bincode::Options;
+    let (run, sims): (u64, Vec<PackedSim>) = packing()
+        .deserialize_from(rest)
+        .map_err(|e| ChunkError::BadPack(e.to_string()))?;
     let sims = sims
         .into_iter()
         .map(PackedSim::into_record)
@@ -598,6 +610,44 @@ levels = [0.1, 0.2]
         );
     }
 
+    /// The distinct axis runs (A, B) among `runs`: what a chunk's planned
+    /// cache integrates.
+    fn axes_of(study: &Study, runs: &[usize]) -> [usize; 2] {
+        let mut keys = [Vec::new(), Vec::new()];
+        for &r in runs {
+            let spec = study.run_spec(r).unwrap();
+            let hashes = lookup_hashes(&study.params(&spec, 0).unwrap()).unwrap();
+            keys[0].push(hashes[0]);
+            keys[1].push(hashes[1]);
+        }
+        keys.map(|mut k| {
+            k.sort_unstable();
+            k.dedup();
+            k.len()
+        })
+    }
+
+    #[test]
+    fn the_plan_of_the_6561_grid_integrates_few_axes_twice() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../studies/grid-6561.toml");
+        let study = Study::from_file(std::path::Path::new(path)).unwrap();
+        let all: Vec<usize> = (1..=study.run_count()).collect();
+        assert_eq!(axes_of(&study, &all), [243, 243]);
+        // Nine groups of gain and load (27 A and 27 B axes each) in two
+        // chunks: the group split between them brings each chunk all of
+        // its 27 B axes (its runs are split over P1, the slowest factor)
+        // and 3 of its A axes twice, about the floor for halving a 27 x 27
+        // grid of axis pairs (a half meets every column, or every row, of
+        // it): 123 A and 135 B axes a chunk, 516 in all.
+        let parts = plan(&study, 2);
+        let split: Vec<[usize; 2]> = parts.iter().map(|p| axes_of(&study, p)).collect();
+        let total: usize = split.iter().flatten().sum();
+        assert!(total <= 486 + 30, "{split:?}");
+        // Two halves in run order would integrate every B axis twice.
+        let halves: usize = all.chunks(3281).flat_map(|p| axes_of(&study, p)).sum();
+        assert!(halves >= 486 + 243, "{halves}");
+    }
+
     #[test]
     fn every_status_packs_and_reads_back() {
         use crate::runner::SimRecord;
@@ -619,8 +669,9 @@ levels = [0.1, 0.2]
             },
         ];
         for sim in sims {
-            let bytes = bincode::serialize(&PackedSim::of(&sim)).unwrap();
-            let back: PackedSim = bincode::deserialize(&bytes).unwrap();
+            use bincode::Options;
+            let bytes = packing().serialize(&PackedSim::of(&sim)).unwrap();
+            let back: PackedSim = packing().deserialize(&bytes).unwrap();
             let back = back.into_record().unwrap();
             assert_eq!(back, sim);
             assert_eq!(
