@@ -14,8 +14,8 @@ runs.csv columns filled on a second thread beside it), so the result
 equals ``pneuma.sweep(study)`` on one machine.
 
 The default chunks (one per worker thread: the scheduler has nothing to
-balance) go straight to their workers in one ``client.run`` and come
-back in its reply (``run_direct``): a task and its gather cost about 10
+balance) go straight to their workers, each worker's in a ``client.run``
+of its own, and come back in its reply (``run_direct``): a task and its gather cost about 10
 ms of messages more (submit, task-finished, key-in-memory, gather through
 the scheduler). Each chunk still runs on a thread of its worker's task
 executor, and a chunk whose worker fails or left is run again as a task.
@@ -197,8 +197,9 @@ def run_direct(
 ) -> List[Any]:
     """``run_tasks``'s results, the parts dealt to the worker threads in
     turn (the first part to the first thread of the first worker, ...;
-    ``nthreads`` as ``client.nthreads()``, asked when not given) and sent
-    in one ``client.run``: no task, no gather. A part whose worker fails
+    ``nthreads`` as ``client.nthreads()``, asked when not given), each
+    worker's sent to it in a ``client.run`` of its own, all at once: no
+    task, no gather. A part whose worker fails
     (or is gone) is run again by ``run_tasks``, so an error of the chunk
     itself is raised from there."""
     if nthreads is None:
@@ -210,9 +211,7 @@ def run_direct(
     for i in range(len(parts)):
         dealt.setdefault(slots[i % len(slots)], []).append(i)
     mine = {w: [parts[i] for i in ix] for w, ix in dealt.items()}
-    replies = client.run(
-        _run_here, chunk, args, mine, threads, reuse, workers=list(dealt), on_error="return"
-    )
+    replies = client.sync(_ask_each, client, mine, (chunk, args, threads, reuse))
     results: List[Any] = [None] * len(parts)
     again = []
     for w, ix in dealt.items():
@@ -229,24 +228,44 @@ def run_direct(
     return results
 
 
+async def _ask_each(client: Any, mine: dict, how: Tuple[Any, ...]) -> dict:
+    """Each worker's reply to ``_run_here`` of its own parts (``mine``:
+    its parts by worker, each worker sent only its own), asked at once, on
+    the client's event loop: its results, or the exception."""
+    chunk, args, threads, reuse = how
+
+    async def ask(worker: str, parts: List[List[int]]) -> Any:
+        replies = await client.run(
+            _run_here,
+            chunk,
+            args,
+            parts,
+            threads,
+            reuse,
+            workers=[worker],
+            on_error="return",
+            asynchronous=True,
+        )
+        return replies.get(worker)
+
+    return dict(zip(mine, await asyncio.gather(*(ask(w, p) for w, p in mine.items()))))
+
+
 async def _run_here(
     chunk: Callable[..., Any],
     args: Tuple[Any, ...],
-    mine: dict,
+    parts: List[List[int]],
     threads: Optional[int],
     reuse: bool,
     dask_worker: Any = None,
 ) -> List[Any]:
-    """Worker side of ``run_direct``: this worker's parts, each on a
-    thread of its task executor (as a task would run; the event loop stays
-    free), their results in order."""
+    """Worker side of ``run_direct``: ``chunk`` of each of ``parts``, each
+    on a thread of the worker's task executor (as a task would run; the
+    event loop stays free), their results in order."""
     loop = asyncio.get_running_loop()
     executor = dask_worker.executors["default"]
     return await asyncio.gather(
-        *(
-            loop.run_in_executor(executor, chunk, *args, part, threads, reuse)
-            for part in mine.get(dask_worker.address, [])
-        )
+        *(loop.run_in_executor(executor, chunk, *args, part, threads, reuse) for part in parts)
     )
 
 
