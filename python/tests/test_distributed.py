@@ -132,23 +132,46 @@ def test_packed_chunks_must_cover_every_run_in_order(root):
 
 
 
-def test_direct_chunks_come_back_in_order_and_a_lost_worker_s_run_as_tasks(
-    root, dask_client, monkeypatch
-):
+def direct_chunks_come_back_in_order_and_a_lost_worker_s_run_as_tasks(root, client, monkeypatch):
     study = pneuma.Study.from_toml(root / "studies" / "l9.toml")
     args = (study.toml, str(study.dir))
     # More parts than worker threads: dealt in turns, results in order.
     parts = [[1, 2], [3], [4, 5, 6], [7], [8, 9]]
     expected = [pd_.run_chunk(*args, p, 1) for p in parts]
-    assert pd_.run_direct(dask_client, parts, args, 1, True) == expected
-    # A worker that is not there (its reply is an error): its parts run as
-    # tasks on the others, in their places.
-    threads = dict(dask_client.nthreads())
+    tasks = []
+    run_tasks = pd_.run_tasks
+
+    def counted(client, parts, *rest):
+        tasks.append(parts)
+        return run_tasks(client, parts, *rest)
+
+    monkeypatch.setattr(pd_, "run_tasks", counted)
+    assert pd_.run_direct(client, parts, args, 1, True) == expected
+    assert tasks == []
+    # A worker that is not there (its reply is an error): its parts (the
+    # first and the fourth) run as tasks on the others, in their places.
+    threads = dict(client.nthreads())
     gone = {"nowhere://127.0.0.1:9": 1, **threads}
-    monkeypatch.setattr(dask_client, "nthreads", lambda: gone)
-    assert pd_.run_direct(dask_client, parts, args, 1, True) == expected
-    res = pd_.sweep(study, dask_client, threads_per_task=1)
+    with monkeypatch.context() as m:
+        m.setattr(client, "nthreads", lambda: gone)
+        assert pd_.run_direct(client, parts, args, 1, True) == expected
+        assert tasks == [[[1, 2], [7]]]
+        res = pd_.sweep(study, client, threads_per_task=1)
     assert_same_runs(res, pneuma.sweep(study))
     # An error of the chunk itself is raised (from its task).
     with pytest.raises(pneuma.ConfigError):
-        pd_.run_direct(dask_client, [[1], [99]], args, 1, True)
+        pd_.run_direct(client, [[1], [99]], args, 1, True)
+
+
+def test_direct_chunks_through_the_scheduler(root, dask_client, monkeypatch):
+    assert not dask_client.direct_to_workers
+    direct_chunks_come_back_in_order_and_a_lost_worker_s_run_as_tasks(
+        root, dask_client, monkeypatch
+    )
+
+
+def test_direct_chunks_straight_to_the_workers(root, dask_client, monkeypatch):
+    with distributed.Client(dask_client.scheduler.address, direct_to_workers=True) as client:
+        direct_chunks_come_back_in_order_and_a_lost_worker_s_run_as_tasks(
+            root, client, monkeypatch
+        )
