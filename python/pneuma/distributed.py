@@ -1,24 +1,24 @@
 """Sweeps over a ``dask.distributed`` cluster.
 
-The run numbers of a study are split into chunks; each chunk is one task
-in which a worker runs the Rust engine on those runs. By default there is
-one chunk per worker thread, and the chunks keep together the runs that
-share axis runs (``_pneuma.sweep_plan``: on the 6,561 grid, those of one
-gain and load), since each chunk shares only its own axis runs (a cache
-of the chunk's, planned for its runs). The study
-travels as its TOML text (a few kB) and each worker parses it once (a
-broadcast ``client.scatter`` costs more than the text); a chunk's records
-come back packed as bytes (every number as its bits, no text), and the
-client gathers them in run order straight into the Rust analysis (the
-runs.csv columns filled on a second thread beside it), so the result
-equals ``pneuma.sweep(study)`` on one machine.
+The run numbers of a study are split into chunks, each run by a worker
+in the Rust engine. By default there is one chunk per worker thread, and
+the chunks keep together the runs that share axis runs
+(``_pneuma.sweep_plan``: on the 6,561 grid, those of one gain and load),
+since each chunk shares only its own axis runs (a cache of the chunk's,
+planned for its runs). The study travels as its TOML text (a few kB) and
+each worker parses it once (a broadcast ``client.scatter`` costs more
+than the text); a chunk's records come back packed as bytes (every number
+as its bits, no text), and the client gathers them in run order straight
+into the Rust analysis (the runs.csv columns filled on a second thread
+beside it), so the result equals ``pneuma.sweep(study)`` on one machine.
 
 The default chunks (one per worker thread: the scheduler has nothing to
-balance) go straight to their workers, each worker's in a ``client.run``
-of its own, and come back in its reply (``run_direct``; straight from the client when it was
-made with ``direct_to_workers=True``): a task and its gather cost about
-10 ms of messages more (submit, task-finished, key-in-memory, gather
-through the scheduler). Each chunk still runs on a thread of its worker's task
+balance) are not tasks: each worker is sent its own in a ``client.run``
+and they come back in its reply (``run_direct``; straight between client
+and worker, without the scheduler, when the client was made with
+``direct_to_workers=True``). A task and its gather cost about 10 ms of
+messages more (submit, task-finished, key-in-memory, gather through the
+scheduler). Each chunk still runs on a thread of its worker's task
 executor, and a chunk whose worker fails or left is run again as a task.
 Chunks of a given ``chunk_size`` are tasks, balanced by the scheduler.
 
