@@ -8,10 +8,11 @@ timed):
 * local: ``pneuma.sweep(study, threads=2)`` (rayon, 2 threads);
 * dask: ``pneuma.distributed.sweep(study, client, chunk_size)`` on a
   ``LocalCluster(n_workers=2, threads_per_worker=1, processes=True)``,
-  each task on one rayon thread (``threads_per_task=1``); the chunks are
+  each chunk on one rayon thread (``threads_per_task=1``); the chunks are
   the default (``pneuma.distributed.default_chunks``: one per worker
-  thread, the runs that share axis runs together) unless a chunk size
-  (consecutive runs) is given.
+  thread, the runs that share axis runs together, sent to the workers by
+  ``run_direct``, not as tasks) unless a chunk size (consecutive runs,
+  as tasks) is given.
 
 ``--no-reuse`` turns the sharing of identical axis runs off on both sides.
 
