@@ -5,6 +5,7 @@
 //! tolerance runs and fits all go through it; [`simulate_record`] is the
 //! one way a job turns parameters into a [`SimRecord`].
 
+use crate::order::{self, Schedule};
 use crate::study::{RunSpec, Study};
 use pneuma_core::config::ConfigError;
 use pneuma_core::metric_table::{metric_values, METRICS};
@@ -12,7 +13,7 @@ use pneuma_core::ode::Isa;
 use pneuma_core::simulate::{
     lanes_pay_off, lookup_hashes, simulate_many, simulate_reusing, AxisCache, DEFAULT_REUSE_BUDGET,
 };
-use pneuma_core::{simulate, Params, Run};
+use pneuma_core::{simulate, FailureKind, Params, Run};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
@@ -146,40 +147,30 @@ pub fn run_one_with(study: &Study, spec: &RunSpec, cache: Option<&AxisCache>) ->
 
 /// An axis cache of `budget` bytes for the runs `todo` (settings from
 /// `spec_of`, as for [`run_ordered_with`]), told the order in which they
-/// will look their axes up ([`AxisCache::planned`]), so that it keeps what
-/// is used again soonest and drops what is not used again. Each
-/// simulation's parameters are made once beforehand (in parallel) for the
-/// hashes of its two axis keys: 16 bytes a simulation.
+/// will look their axes up ([`AxisCache::planned`]): run order, so that it
+/// keeps what is used again soonest and drops what is not used again.
 pub fn planned_cache(
     study: &Study,
     todo: std::ops::Range<usize>,
     spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
     budget: u64,
 ) -> AxisCache {
-    planned(study, todo, spec_of, budget).0
+    let hashes = axis_hashes(study, todo, &spec_of);
+    AxisCache::planned(budget, hashes.into_iter().flatten().flatten())
 }
 
-/// At most this many consecutive runs in one of [`planned`]'s groups.
-const MAX_GROUP: usize = 16;
-
-/// [`planned_cache`], and `todo` cut into groups of consecutive runs
-/// that share an axis with the run before them (one simulation a run;
-/// otherwise runs of one): a group goes to one thread, so that two
-/// threads do not both integrate the axis that a new group brings (in a
-/// full factorial, the runs over the fastest factor's levels share the
-/// other cylinder's axis).
-fn planned(
+/// The look-up hashes of the two axis keys of every simulation of `todo`,
+/// run by run ([`lookup_hashes`]; none where no axis is looked up). Each
+/// simulation's parameters are made once beforehand (in parallel) for
+/// them: 16 bytes a simulation.
+fn axis_hashes(
     study: &Study,
     todo: std::ops::Range<usize>,
-    spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
-    budget: u64,
-) -> (AxisCache, Vec<std::ops::Range<usize>>) {
+    spec_of: &(impl Fn(usize) -> Option<RunSpec> + Sync),
+) -> Vec<Vec<[u64; 2]>> {
     use rayon::prelude::*;
     let conditions = study.noise_conditions.len();
-    let spec_of = &spec_of;
-    let per_run: Vec<Vec<[u64; 2]>> = todo
-        .clone()
-        .into_par_iter()
+    todo.into_par_iter()
         .map(|r| {
             let spec = spec_of(r);
             (0..conditions)
@@ -189,22 +180,27 @@ fn planned(
                 })
                 .collect()
         })
-        .collect();
-    let mut groups: Vec<std::ops::Range<usize>> = Vec::new();
-    for (k, r) in todo.enumerate() {
-        let shares = |prev: &[[u64; 2]], this: &[[u64; 2]]| match (prev, this) {
-            ([a], [b]) => a[0] == b[0] || a[1] == b[1],
-            _ => false,
-        };
-        match groups.last_mut() {
-            Some(g) if g.len() < MAX_GROUP && k > 0 && shares(&per_run[k - 1], &per_run[k]) => {
-                g.end = r + 1;
-            }
-            _ => groups.push(r..r + 1),
-        }
-    }
-    let hashes = per_run.into_iter().flatten().flatten();
-    (AxisCache::planned(budget, hashes), groups)
+        .collect()
+}
+
+/// The [`Schedule`] of `todo` ([`order::schedule`]: run order, or the runs
+/// of one axis together within the stretches it closes), and an axis cache
+/// of `budget` bytes planned for the order it gives.
+fn scheduled(
+    study: &Study,
+    todo: std::ops::Range<usize>,
+    spec_of: &(impl Fn(usize) -> Option<RunSpec> + Sync),
+    budget: u64,
+) -> (AxisCache, Schedule) {
+    let hashes = axis_hashes(study, todo, spec_of);
+    let keys: Vec<_> = hashes.iter().map(|h| order::run_keys(h)).collect();
+    let schedule = order::schedule(&keys);
+    drop(keys);
+    let looked_up = schedule
+        .order
+        .iter()
+        .flat_map(|&k| hashes[k as usize].iter().flatten().copied());
+    (AxisCache::planned(budget, looked_up), schedule)
 }
 
 /// How a sweep runs its simulations: sharing identical axis runs, and on
@@ -249,13 +245,6 @@ pub fn run_ordered_as_sweep_mapped<T: Send, E>(
     map: impl Fn(RunRecord) -> T + Sync,
     sink: impl FnMut(T) -> Result<(), E>,
 ) -> Result<(), E> {
-    let (cache, groups) = match way.reuse {
-        true => {
-            let (c, g) = planned(study, todo.clone(), &spec_of, DEFAULT_REUSE_BUDGET);
-            (Some(c), Some(g))
-        }
-        false => (None, None),
-    };
     let isa = Isa::preferred();
     let pays_off = || {
         let spec = spec_of(todo.start)?;
@@ -263,35 +252,150 @@ pub fn run_ordered_as_sweep_mapped<T: Send, E>(
         Some(lanes_pay_off(&p, isa))
     };
     if way.lanes && pays_off() == Some(true) {
-        lanes_mapped(study, todo, spec_of, cache.as_ref(), isa, map, sink)
-    } else {
-        match groups {
-            Some(groups) => grouped_mapped(study, &groups, spec_of, cache.as_ref(), map, sink),
-            None => one_by_one_mapped(study, todo, spec_of, cache.as_ref(), map, sink),
-        }
+        let cache = way
+            .reuse
+            .then(|| planned_cache(study, todo.clone(), &spec_of, DEFAULT_REUSE_BUDGET));
+        return lanes_mapped(study, todo, spec_of, cache.as_ref(), isa, map, sink);
     }
+    if !way.reuse {
+        return one_by_one_mapped(study, todo, spec_of, None, map, sink);
+    }
+    let (cache, schedule) = scheduled(study, todo.clone(), &spec_of, DEFAULT_REUSE_BUDGET);
+    scheduled_mapped(study, todo, &schedule, spec_of, &cache, map, sink)
 }
 
-/// [`one_by_one_mapped`], one group of consecutive runs per job.
-fn grouped_mapped<T: Send, E>(
+/// [`one_by_one_mapped`] through `cache`, one job of `schedule` at a time
+/// per thread, its runs in its order; the records reach `sink` in run
+/// order. When the schedule is not run order, a record made before its
+/// turn waits packed ([`PackedRecord`]) and is turned by `map` on the
+/// sink's thread when its turn comes; a schedule reorders within
+/// stretches of at most [`order::MAX_SEGMENT`] runs, which bounds the
+/// records waiting.
+fn scheduled_mapped<T: Send, E>(
     study: &Study,
-    groups: &[std::ops::Range<usize>],
+    todo: std::ops::Range<usize>,
+    schedule: &Schedule,
     spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
-    cache: Option<&AxisCache>,
+    cache: &AxisCache,
     map: impl Fn(RunRecord) -> T + Sync,
     mut sink: impl FnMut(T) -> Result<(), E>,
 ) -> Result<(), E> {
-    let per_group = groups.iter().map(|g| g.len()).max().unwrap_or(1);
+    let window = WAITING_PER_THREAD.div_ceil(schedule.longest_job());
+    let record = |k: u32| {
+        let run = todo.start + k as usize;
+        record_of(study, run, spec_of(run).as_ref(), Some(cache))
+    };
+    let jobs = 0..schedule.jobs();
+    if !schedule.reordered {
+        return run_indexed_within(
+            jobs,
+            window,
+            |j| schedule.job(j).iter().map(|&k| map(record(k))).collect::<Vec<T>>(),
+            |_, mapped| mapped.into_iter().try_for_each(&mut sink),
+        );
+    }
+    // Records made before their turn, by position in `todo`.
+    let mut waiting: BTreeMap<u32, PackedRecord> = BTreeMap::new();
+    let mut next = 0;
     run_indexed_within(
-        0..groups.len(),
-        WAITING_PER_THREAD.div_ceil(per_group),
-        |g| {
-            let runs = groups[g].clone();
-            runs.map(|run| map(record_of(study, run, spec_of(run).as_ref(), cache)))
-                .collect::<Vec<T>>()
+        jobs,
+        window,
+        |j| {
+            let job = schedule.job(j).iter();
+            job.map(|&k| (k, record(k))).collect::<Vec<_>>()
         },
-        |_, mapped| mapped.into_iter().try_for_each(&mut sink),
+        |_, records| {
+            for (k, rec) in records {
+                if k != next {
+                    waiting.insert(k, PackedRecord::of(&rec));
+                    continue;
+                }
+                sink(map(rec))?;
+                next += 1;
+                while let Some(packed) = waiting.remove(&next) {
+                    sink(map(packed.unpack()))?;
+                    next += 1;
+                }
+            }
+            Ok(())
+        },
     )
+}
+
+/// A record packed while it waits for its turn: per simulation its
+/// condition and status code, a mask of the metrics that have a value,
+/// those values and the counters, as words (the same bits back), and the
+/// reasons of failed ones apart. 200 bytes in one allocation for a run of
+/// one simulation, against about 500 in a [`RunRecord`]'s three; the
+/// 3^8 grid keeps up to a block of 729 of them waiting.
+struct PackedRecord {
+    run: usize,
+    words: Box<[u64]>,
+    reasons: Box<[String]>,
+}
+
+const _: () = assert!(METRICS.len() <= 64, "a metric mask is one word");
+
+impl PackedRecord {
+    fn of(rec: &RunRecord) -> PackedRecord {
+        let mut words = Vec::with_capacity(rec.sims.len() * (METRICS.len() + 5));
+        let mut reasons = Vec::new();
+        for sim in &rec.sims {
+            debug_assert_eq!(sim.metrics.len(), METRICS.len());
+            let status = match &sim.status {
+                Status::Ok => 0,
+                Status::NotSettled => 1,
+                Status::Failed { kind, reason } => {
+                    reasons.push(reason.clone());
+                    2 + u64::from(*kind == FailureKind::WallClock)
+                }
+            };
+            let mask = (sim.metrics.iter().enumerate())
+                .fold(0, |m, (i, v)| m | u64::from(v.is_some()) << i);
+            words.push((sim.condition as u64) << 2 | status);
+            words.push(mask);
+            words.extend(sim.metrics.iter().flatten().map(|v| v.to_bits()));
+            words.extend(sim.counters);
+        }
+        PackedRecord {
+            run: rec.run,
+            words: words.into_boxed_slice(),
+            reasons: reasons.into_boxed_slice(),
+        }
+    }
+
+    fn unpack(self) -> RunRecord {
+        let mut words = self.words.iter().copied();
+        let mut reasons = self.reasons.into_vec().into_iter();
+        let mut sims = Vec::new();
+        while let Some(head) = words.next() {
+            let mask = words.next().unwrap_or(0);
+            let metrics = (0..METRICS.len())
+                .map(|i| (mask >> i & 1 == 1).then(|| f64::from_bits(words.next().unwrap_or(0))))
+                .collect();
+            let counters = std::array::from_fn(|_| words.next().unwrap_or(0));
+            let mut failed = |kind| Status::Failed {
+                kind,
+                reason: reasons.next().unwrap_or_default(),
+            };
+            let status = match head & 3 {
+                0 => Status::Ok,
+                1 => Status::NotSettled,
+                2 => failed(FailureKind::Other),
+                _ => failed(FailureKind::WallClock),
+            };
+            sims.push(SimRecord {
+                condition: (head >> 2) as usize,
+                metrics,
+                counters,
+                status,
+            });
+        }
+        RunRecord {
+            run: self.run,
+            sims,
+        }
+    }
 }
 
 /// The record of run `run` simulated on its own ([`run_one_with`]), or a
