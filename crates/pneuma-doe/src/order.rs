@@ -86,7 +86,10 @@ impl Schedule {
 
     /// The most runs in one job.
     pub fn longest_job(&self) -> usize {
-        (0..self.jobs()).map(|j| self.job(j).len()).max().unwrap_or(1)
+        (0..self.jobs())
+            .map(|j| self.job(j).len())
+            .max()
+            .unwrap_or(1)
     }
 }
 
@@ -252,8 +255,13 @@ mod tests {
         for j in 0..s.jobs() {
             let job = s.job(j);
             assert_eq!(job.len(), 27);
-            assert!(job.iter().all(|&r| keys[r as usize][0] == keys[job[0] as usize][0]));
-            assert!(job.windows(2).all(|w| w[0] < w[1]), "runs of a key in run order");
+            assert!(job
+                .iter()
+                .all(|&r| keys[r as usize][0] == keys[job[0] as usize][0]));
+            assert!(
+                job.windows(2).all(|w| w[0] < w[1]),
+                "runs of a key in run order"
+            );
         }
         // 243 B keys and one A key held, against 243 and 27.
         let identity: Vec<u32> = (0..keys.len() as u32).collect();

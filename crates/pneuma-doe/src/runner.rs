@@ -290,7 +290,13 @@ fn scheduled_mapped<T: Send, E>(
         return run_indexed_within(
             jobs,
             window,
-            |j| schedule.job(j).iter().map(|&k| map(record(k))).collect::<Vec<T>>(),
+            |j| {
+                schedule
+                    .job(j)
+                    .iter()
+                    .map(|&k| map(record(k)))
+                    .collect::<Vec<T>>()
+            },
             |_, mapped| mapped.into_iter().try_for_each(&mut sink),
         );
     }
@@ -722,6 +728,133 @@ levels = [1.0, 2.0, 3.0]
 
     fn study() -> Study {
         Study::from_toml(STUDY, std::path::Path::new(".")).unwrap()
+    }
+
+    /// 81 runs whose A axis (stroke and supply of A) takes 3 keys in
+    /// each block of 27 runs, each key's runs spread over the block, and
+    /// whose B axis comes back in every block.
+    const INTERLEAVED: &str = r#"
+[study]
+name = "interleaved"
+design = "full-factorial"
+t_end = 0.05
+[[factor]]
+name = "SA"
+parameters = "cylinder_a.stroke"
+levels = [0.1, 0.2, 0.3]
+[[factor]]
+name = "SB"
+parameters = "cylinder_b.stroke"
+levels = [0.1, 0.2, 0.3]
+[[factor]]
+name = "PA"
+parameters = "cylinder_a.supply_pressure"
+levels = [601325.0, 701325.0, 801325.0]
+[[factor]]
+name = "PB"
+parameters = "cylinder_b.supply_pressure"
+levels = [151325.0, 201325.0, 251325.0]
+"#;
+
+    #[test]
+    fn a_reordered_sweep_delivers_the_records_of_run_order_in_run_order() {
+        let study = Study::from_toml(INTERLEAVED, std::path::Path::new(".")).unwrap();
+        let all = 1..study.run_count() + 1;
+        let spec_of = |r| study.run_spec(r);
+        let (_, schedule) = scheduled(&study, all.clone(), &spec_of, DEFAULT_REUSE_BUDGET);
+        assert!(schedule.reordered, "{:?}", &schedule.order[..12]);
+        assert_ne!(schedule.order, (0..81).collect::<Vec<u32>>());
+        let mut plain = Vec::new();
+        run_ordered(&study, all.clone(), spec_of, |rec| {
+            plain.push(rec);
+            Ok::<(), ()>(())
+        })
+        .unwrap();
+        assert!(plain.iter().all(|r| r.sims[0].status.label() != "failed"));
+        let way = SweepWay {
+            reuse: true,
+            lanes: false,
+        };
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut got = Vec::new();
+            pool.install(|| {
+                run_ordered_as_sweep(&study, all.clone(), spec_of, way, |rec| {
+                    got.push(rec);
+                    Ok::<(), ()>(())
+                })
+            })
+            .unwrap();
+            assert!(got == plain, "{threads} threads");
+            // A sink error stops it there.
+            let mut seen = 0;
+            let stopped = pool.install(|| {
+                run_ordered_as_sweep(&study, all.clone(), spec_of, way, |_| {
+                    seen += 1;
+                    if seen == 30 {
+                        Err("disk full")
+                    } else {
+                        Ok(())
+                    }
+                })
+            });
+            assert_eq!((stopped, seen), (Err("disk full"), 30));
+        }
+    }
+
+    #[test]
+    fn a_packed_record_unpacks_to_the_same_bits() {
+        let study = study();
+        let mut recs = Vec::new();
+        run_ordered(
+            &study,
+            8..11,
+            |r| study.run_spec(r),
+            |rec| {
+                recs.push(rec);
+                Ok::<(), ()>(())
+            },
+        )
+        .unwrap();
+        let mut odd = recs[0].clone();
+        odd.sims[0].metrics[1] = Some(-0.0);
+        odd.sims[0].metrics[2] = None;
+        odd.sims[0].metrics[3] = Some(f64::NAN);
+        odd.sims.push(SimRecord::with_failure(
+            7,
+            Status::Failed {
+                kind: FailureKind::WallClock,
+                reason: "out of time".into(),
+            },
+        ));
+        odd.sims.push(SimRecord {
+            status: Status::NotSettled,
+            counters: [u64::MAX, 0, 3],
+            ..odd.sims[0].clone()
+        });
+        recs.push(odd);
+        let bits = |r: &RunRecord| {
+            format!("{r:?}")
+                + &format!(
+                    "{:?}",
+                    r.sims
+                        .iter()
+                        .map(|s| s
+                            .metrics
+                            .iter()
+                            .map(|m| m.map(f64::to_bits))
+                            .collect::<Vec<_>>())
+                        .collect::<Vec<_>>()
+                )
+        };
+        for rec in &recs {
+            assert_eq!(bits(&PackedRecord::of(rec).unpack()), bits(rec));
+        }
+        // The unknown run 10's failure keeps its reason.
+        assert!(matches!(&recs[2].sims[0].status, Status::Failed { .. }));
     }
 
     #[test]
