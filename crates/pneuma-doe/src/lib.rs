@@ -57,7 +57,7 @@ pub mod chunks;
 pub mod columns;
 pub mod design;
 pub mod files;
-pub(crate) mod order;
+pub mod order;
 pub mod outcome;
 pub mod record_log;
 pub mod report;

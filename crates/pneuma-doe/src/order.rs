@@ -23,11 +23,11 @@ use std::hash::Hasher;
 
 /// A run's key for each axis: its simulations' look-up hashes of that
 /// axis together (None: no axis is looked up).
-pub(crate) type RunKeys = [Option<u64>; 2];
+pub type RunKeys = [Option<u64>; 2];
 
 /// The keys of a run from the look-up hashes of its simulations, A then B
 /// ([`pneuma_core::simulate::lookup_hashes`]).
-pub(crate) fn run_keys(hashes: &[[u64; 2]]) -> RunKeys {
+pub fn run_keys(hashes: &[[u64; 2]]) -> RunKeys {
     std::array::from_fn(|axis| match hashes {
         [] => None,
         [one] => Some(one[axis]),
@@ -42,7 +42,7 @@ pub(crate) fn run_keys(hashes: &[[u64; 2]]) -> RunKeys {
 /// The longest segment a grouped order may reorder: the runs of one
 /// segment can all wait in the reorder buffer (about 250 bytes each,
 /// packed), so this bounds it near 0.25 MB.
-pub(crate) const MAX_SEGMENT: usize = 1024;
+pub const MAX_SEGMENT: usize = 1024;
 
 /// At most this many consecutive runs in one job of run order: runs that
 /// share an axis with the run before them go to one thread, so that two
@@ -58,7 +58,7 @@ const MAX_KEY_JOB: usize = 64;
 
 /// The execution order of a sweep's runs and its jobs.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub(crate) struct Schedule {
+pub struct Schedule {
     /// Positions in the sweep (0-based), in the order they run.
     pub order: Vec<u32>,
     /// Where each job starts in `order` (each job runs on one thread, its
@@ -96,7 +96,7 @@ impl Schedule {
 /// The schedule of runs with `keys` (one entry a run, in run order): run
 /// order, or the order grouped by the axis that holds the fewest keys at
 /// once ([`live_peak`]), shorter segments first on a tie.
-pub(crate) fn schedule(keys: &[RunKeys]) -> Schedule {
+pub fn schedule(keys: &[RunKeys]) -> Schedule {
     let n = u32::try_from(keys.len()).expect("fewer than 2^32 runs");
     let identity: Vec<u32> = (0..n).collect();
     let mut best = (live_peak(keys, &identity), 0, identity, None);

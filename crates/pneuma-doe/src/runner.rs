@@ -185,8 +185,9 @@ fn axis_hashes(
 
 /// The [`Schedule`] of `todo` ([`order::schedule`]: run order, or the runs
 /// of one axis together within the stretches it closes), and an axis cache
-/// of `budget` bytes planned for the order it gives.
-fn scheduled(
+/// of `budget` bytes planned for the order it gives: what a sweep with
+/// reuse runs by ([`run_scheduled`]).
+pub fn scheduled_cache(
     study: &Study,
     todo: std::ops::Range<usize>,
     spec_of: &(impl Fn(usize) -> Option<RunSpec> + Sync),
@@ -260,8 +261,23 @@ pub fn run_ordered_as_sweep_mapped<T: Send, E>(
     if !way.reuse {
         return one_by_one_mapped(study, todo, spec_of, None, map, sink);
     }
-    let (cache, schedule) = scheduled(study, todo.clone(), &spec_of, DEFAULT_REUSE_BUDGET);
+    let (cache, schedule) = scheduled_cache(study, todo.clone(), &spec_of, DEFAULT_REUSE_BUDGET);
     scheduled_mapped(study, todo, &schedule, spec_of, &cache, map, sink)
+}
+
+/// Runs `todo` in the order of `schedule` through `cache` (both from
+/// [`scheduled_cache`] for these runs) and calls `sink` with each record
+/// in run order, as a sweep with reuse does: the same records, bit for
+/// bit, as [`run_ordered`], whatever the thread count.
+pub fn run_scheduled<E>(
+    study: &Study,
+    todo: std::ops::Range<usize>,
+    schedule: &Schedule,
+    spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
+    cache: &AxisCache,
+    sink: impl FnMut(RunRecord) -> Result<(), E>,
+) -> Result<(), E> {
+    scheduled_mapped(study, todo, schedule, spec_of, cache, |rec| rec, sink)
 }
 
 /// [`one_by_one_mapped`] through `cache`, one job of `schedule` at a time
@@ -761,7 +777,7 @@ levels = [151325.0, 201325.0, 251325.0]
         let study = Study::from_toml(INTERLEAVED, std::path::Path::new(".")).unwrap();
         let all = 1..study.run_count() + 1;
         let spec_of = |r| study.run_spec(r);
-        let (_, schedule) = scheduled(&study, all.clone(), &spec_of, DEFAULT_REUSE_BUDGET);
+        let (_, schedule) = scheduled_cache(&study, all.clone(), &spec_of, DEFAULT_REUSE_BUDGET);
         assert!(schedule.reordered, "{:?}", &schedule.order[..12]);
         assert_ne!(schedule.order, (0..81).collect::<Vec<u32>>());
         let mut plain = Vec::new();

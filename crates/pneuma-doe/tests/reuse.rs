@@ -6,7 +6,9 @@
 use pneuma_core::ode::Isa;
 use pneuma_core::simulate::{AxisCache, AxisJob};
 use pneuma_core::{model::uncoupled_axes, Params};
-use pneuma_doe::runner::{planned_cache, run_ordered_lanes, run_ordered_with, RunRecord};
+use pneuma_doe::runner::{
+    planned_cache, run_ordered_lanes, run_ordered_with, run_scheduled, scheduled_cache, RunRecord,
+};
 use pneuma_doe::study::Study;
 use std::path::Path;
 
@@ -158,5 +160,63 @@ fn a_planned_cache_keeps_what_comes_back_soonest_and_ends_empty() {
         }
         // Each entry went at its last use.
         assert_eq!(cache.held(), (0, 0), "lanes {lanes:?}");
+    }
+}
+
+/// The most bytes `cache` held when a record was delivered, and the
+/// records, of `run` on `threads` threads.
+fn held_while(
+    cache: &AxisCache,
+    threads: usize,
+    run: impl FnOnce(&mut dyn FnMut(RunRecord) -> Result<(), ()>) -> Result<(), ()> + Send,
+) -> (usize, Vec<RunRecord>) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let mut most = 0;
+    let mut out = Vec::new();
+    pool.install(|| {
+        run(&mut |rec| {
+            most = most.max(cache.held().1);
+            out.push(rec);
+            Ok(())
+        })
+    })
+    .unwrap();
+    (most, out)
+}
+
+#[test]
+fn the_sweep_order_holds_fewer_axis_runs_for_the_same_records() {
+    let path = Path::new(STUDIES).join("grid-729.toml");
+    let study = Study::from_file(&path).expect("grid-729");
+    let (full, _) = records(&study, None, 1);
+    let runs = 1..study.run_count() + 1;
+    let spec_of = |r| study.run_spec(r);
+    let budget = 2 << 20;
+    let cache = planned_cache(&study, runs.clone(), spec_of, budget);
+    let (run_order, _) = held_while(&cache, 1, |sink| {
+        run_ordered_with(&study, runs.clone(), spec_of, Some(&cache), sink)
+    });
+    for threads in [1, 2] {
+        let (cache, schedule) = scheduled_cache(&study, runs.clone(), &spec_of, budget);
+        let (most, out) = held_while(&cache, threads, |sink| {
+            run_scheduled(&study, runs.clone(), &schedule, spec_of, &cache, sink)
+        });
+        assert!(out == full, "{threads} threads");
+        // Run order holds the 27 B axes and the 3 A axes of a P1 x P2
+        // block; the sweep order one A axis at a time per thread (75 kB
+        // on one thread, 98 on two, against 184 kB).
+        assert!(
+            3 * most < 2 * run_order,
+            "{most} B held on {threads} threads, {run_order} in run order"
+        );
+        let (hits, misses) = cache.counts();
+        assert_eq!(hits + misses, 2 * 729);
+        if threads == 1 {
+            assert_eq!(misses, 54, "every distinct axis integrated once");
+        }
+        assert_eq!(cache.held(), (0, 0));
     }
 }
