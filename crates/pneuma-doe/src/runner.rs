@@ -219,10 +219,11 @@ pub struct SweepWay {
 
 /// Runs `todo` and calls `sink` with each record in run order, the way
 /// every sweep does (the CLI's, Python's, a dask chunk's, the full-grid
-/// check): with `way.reuse` through a [`planned_cache`] of these runs of
-/// [`DEFAULT_REUSE_BUDGET`], which lives as long as the call; with
-/// `way.lanes`, where the lanes pay off, by [`run_ordered_lanes`], else by
-/// [`run_ordered_with`].
+/// check): with `way.lanes`, where the lanes pay off, by
+/// [`run_ordered_lanes`] (with `way.reuse` through a [`planned_cache`]);
+/// else with `way.reuse` by [`run_scheduled`], in the order of a
+/// [`scheduled_cache`] (each of its caches of [`DEFAULT_REUSE_BUDGET`],
+/// living as long as the call), and without by [`run_ordered_with`].
 /// The records are the same bits either way.
 pub fn run_ordered_as_sweep<E>(
     study: &Study,
@@ -282,11 +283,12 @@ pub fn run_scheduled<E>(
 
 /// [`one_by_one_mapped`] through `cache`, one job of `schedule` at a time
 /// per thread, its runs in its order; the records reach `sink` in run
-/// order. When the schedule is not run order, a record made before its
-/// turn waits packed ([`PackedRecord`]) and is turned by `map` on the
-/// sink's thread when its turn comes; a schedule reorders within
-/// stretches of at most [`order::MAX_SEGMENT`] runs, which bounds the
-/// records waiting.
+/// order. When the schedule is not run order, the records are packed on
+/// the threads that made them ([`PackedRecord`]: a third of a record's
+/// bytes, whether it waits for its turn or for the sink's thread, which a
+/// loaded machine can leave behind), and turned by `map` on the sink's
+/// thread in their turn; a schedule reorders within stretches of at most
+/// [`order::MAX_SEGMENT`] runs, which bounds the records waiting.
 fn scheduled_mapped<T: Send, E>(
     study: &Study,
     todo: std::ops::Range<usize>,
@@ -324,20 +326,14 @@ fn scheduled_mapped<T: Send, E>(
         window,
         |j| {
             let job = schedule.job(j).iter();
-            job.map(|&k| (k, record(k))).collect::<Vec<_>>()
+            job.map(|&k| (k, PackedRecord::of(&record(k))))
+                .collect::<Vec<_>>()
         },
-        |_, records| {
-            for (k, rec) in records {
-                if k != next {
-                    waiting.insert(k, PackedRecord::of(&rec));
-                    continue;
-                }
-                sink(map(rec))?;
+        |_, packed| {
+            waiting.extend(packed);
+            while let Some(packed) = waiting.remove(&next) {
+                sink(map(packed.unpack()))?;
                 next += 1;
-                while let Some(packed) = waiting.remove(&next) {
-                    sink(map(packed.unpack()))?;
-                    next += 1;
-                }
             }
             Ok(())
         },

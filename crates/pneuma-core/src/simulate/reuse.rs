@@ -29,10 +29,12 @@ thread_local! {
 /// Default byte budget of a sweep's [`AxisCache`]: 2 MiB, about 80 axis
 /// runs of 500 steps (48 bytes a step, [`AxisSteps`](crate::metrics::AxisSteps))
 /// or 550 of 50. On the 3^8 grid, planned, on one thread, it holds every
-/// axis run until its last use (at most 1.6 MB in 270 entries: the 243
-/// B axes, which come back every 729 runs, and the 27 A axes of the
-/// current P1 x P2 block), so it integrates the 486 distinct ones; 1 MiB
-/// integrates 1,232, 768 KiB 1,881 (`examples/reuse_budget.rs`).
+/// axis run until its last use, so it integrates the 486 distinct ones:
+/// in run order at most 1.6 MB in 270 entries (the 243 B axes, which come
+/// back every 729 runs, and the 27 A axes of the current P1 x P2 block;
+/// 1 MiB integrates 1,232, 768 KiB 1,881), in a sweep's order (one A axis
+/// at a time, `pneuma_doe::order`) at most 0.67 MB in 244 (1 MiB still
+/// integrates 486; `examples/reuse_budget.rs`).
 pub const DEFAULT_REUSE_BUDGET: u64 = 2 << 20;
 
 /// Bytes an entry costs besides its kept steps: key, summary, counters,
