@@ -26,16 +26,17 @@ use std::hash::Hasher;
 pub type RunKeys = [Option<u64>; 2];
 
 /// The keys of a run from the look-up hashes of its simulations, A then B
-/// ([`pneuma_core::simulate::lookup_hashes`]).
-pub fn run_keys(hashes: &[[u64; 2]]) -> RunKeys {
-    std::array::from_fn(|axis| match hashes {
-        [] => None,
-        [one] => Some(one[axis]),
-        many => {
+/// ([`pneuma_core::simulate::lookup_hashes`]; None for a simulation that
+/// looks no axis up).
+pub fn run_keys(sims: &[Option<[u64; 2]>]) -> RunKeys {
+    std::array::from_fn(|axis| match sims {
+        [one] => one.map(|k| k[axis]),
+        many if many.iter().any(Option::is_some) => {
             let mut h = std::hash::DefaultHasher::new();
-            many.iter().for_each(|k| h.write_u64(k[axis]));
+            many.iter().for_each(|k| h.write_u64(k.map_or(0, |k| k[axis])));
             Some(h.finish())
         }
+        _ => None,
     })
 }
 

@@ -160,25 +160,22 @@ pub fn planned_cache(
 }
 
 /// The look-up hashes of the two axis keys of every simulation of `todo`,
-/// run by run ([`lookup_hashes`]; none where no axis is looked up). Each
-/// simulation's parameters are made once beforehand (in parallel) for
-/// them: 16 bytes a simulation.
+/// run after run, noise conditions in order ([`lookup_hashes`]; None where
+/// no axis is looked up), in one allocation. Each simulation's parameters
+/// are made once beforehand (in parallel) for them: 24 bytes a simulation.
 fn axis_hashes(
     study: &Study,
     todo: std::ops::Range<usize>,
     spec_of: &(impl Fn(usize) -> Option<RunSpec> + Sync),
-) -> Vec<Vec<[u64; 2]>> {
+) -> Vec<Option<[u64; 2]>> {
     use rayon::prelude::*;
-    let conditions = study.noise_conditions.len();
-    todo.into_par_iter()
-        .map(|r| {
-            let spec = spec_of(r);
-            (0..conditions)
-                .filter_map(|c| {
-                    let p = study.params(spec.as_ref()?, c).ok()?;
-                    lookup_hashes(&p)
-                })
-                .collect()
+    let conditions = study.noise_conditions.len().max(1);
+    (0..todo.len() * conditions)
+        .into_par_iter()
+        .map(|i| {
+            let spec = spec_of(todo.start + i / conditions)?;
+            let p = study.params(&spec, i % conditions).ok()?;
+            lookup_hashes(&p)
         })
         .collect()
 }
@@ -194,13 +191,15 @@ pub fn scheduled_cache(
     budget: u64,
 ) -> (AxisCache, Schedule) {
     let hashes = axis_hashes(study, todo, spec_of);
-    let keys: Vec<_> = hashes.iter().map(|h| order::run_keys(h)).collect();
+    let per_run = study.noise_conditions.len().max(1);
+    let sims = |k: u32| &hashes[k as usize * per_run..(k as usize + 1) * per_run];
+    let keys: Vec<_> = hashes.chunks(per_run).map(order::run_keys).collect();
     let schedule = order::schedule(&keys);
     drop(keys);
     let looked_up = schedule
         .order
         .iter()
-        .flat_map(|&k| hashes[k as usize].iter().flatten().copied());
+        .flat_map(|&k| sims(k).iter().flatten().flatten().copied());
     (AxisCache::planned(budget, looked_up), schedule)
 }
 
