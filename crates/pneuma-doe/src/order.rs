@@ -33,7 +33,8 @@ pub fn run_keys(sims: &[Option<[u64; 2]>]) -> RunKeys {
         [one] => one.map(|k| k[axis]),
         many if many.iter().any(Option::is_some) => {
             let mut h = std::hash::DefaultHasher::new();
-            many.iter().for_each(|k| h.write_u64(k.map_or(0, |k| k[axis])));
+            many.iter()
+                .for_each(|k| h.write_u64(k.map_or(0, |k| k[axis])));
             Some(h.finish())
         }
         _ => None,

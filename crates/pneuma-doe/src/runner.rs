@@ -339,24 +339,40 @@ fn scheduled_mapped<T: Send, E>(
     )
 }
 
-/// A record packed while it waits for its turn: per simulation its
-/// condition and status code, a mask of the metrics that have a value,
-/// those values and the counters, as words (the same bits back), and the
-/// reasons of failed ones apart. 200 bytes in one allocation for a run of
-/// one simulation, against about 500 in a [`RunRecord`]'s three; the
-/// 3^8 grid keeps up to a block of 729 of them waiting.
+/// A record packed while it waits for its turn, as words that give the
+/// same bits back, and the reasons of failed simulations apart: the
+/// number of simulations, then per simulation its condition, status and whether its counters are small;
+/// a 2-bit code a metric (none, a value that follows, 0.0 or 1.0: the
+/// flags, and most `moved` values, take no word); the values; and the
+/// counters, in one word when each is under 2^21. About 140 bytes in one
+/// allocation for a run of one simulation, against about 500 in a
+/// [`RunRecord`]'s three; the 3^8 grid keeps up to a block of 729 waiting.
 struct PackedRecord {
     run: usize,
     words: Box<[u64]>,
     reasons: Box<[String]>,
 }
 
-const _: () = assert!(METRICS.len() <= 64, "a metric mask is one word");
+const _: () = assert!(METRICS.len() <= 32, "a metric's 2-bit code in one word");
+
+/// Bits of each counter in a word of three small ones.
+const SMALL_COUNTER: u32 = 21;
+
+/// A metric's code in a [`PackedRecord`]: 1 when its value needs a word.
+fn metric_code(v: Option<f64>) -> u64 {
+    match v.map(f64::to_bits) {
+        None => 0,
+        Some(0) => 2,
+        Some(b) if b == 1f64.to_bits() => 3,
+        Some(_) => 1,
+    }
+}
 
 impl PackedRecord {
     fn of(rec: &RunRecord) -> PackedRecord {
-        let mut words = Vec::with_capacity(rec.sims.len() * (METRICS.len() + 5));
+        let mut words = Vec::with_capacity(1 + rec.sims.len() * (METRICS.len() + 5));
         let mut reasons = Vec::new();
+        words.push(rec.sims.len() as u64);
         for sim in &rec.sims {
             debug_assert_eq!(sim.metrics.len(), METRICS.len());
             let status = match &sim.status {
@@ -367,12 +383,17 @@ impl PackedRecord {
                     2 + u64::from(*kind == FailureKind::WallClock)
                 }
             };
-            let mask = (sim.metrics.iter().enumerate())
-                .fold(0, |m, (i, v)| m | u64::from(v.is_some()) << i);
-            words.push((sim.condition as u64) << 2 | status);
-            words.push(mask);
-            words.extend(sim.metrics.iter().flatten().map(|v| v.to_bits()));
-            words.extend(sim.counters);
+            let small = sim.counters.iter().all(|&c| c >> SMALL_COUNTER == 0);
+            let codes = (sim.metrics.iter().enumerate())
+                .fold(0, |m, (i, &v)| m | metric_code(v) << (2 * i));
+            words.push((sim.condition as u64) << 3 | u64::from(small) << 2 | status);
+            words.push(codes);
+            let values = sim.metrics.iter().filter(|&&v| metric_code(v) == 1);
+            words.extend(values.flatten().map(|v| v.to_bits()));
+            match (small, sim.counters) {
+                (true, [a, b, c]) => words.push(a | b << SMALL_COUNTER | c << (2 * SMALL_COUNTER)),
+                (false, counters) => words.extend(counters),
+            }
         }
         PackedRecord {
             run: rec.run,
@@ -383,14 +404,27 @@ impl PackedRecord {
 
     fn unpack(self) -> RunRecord {
         let mut words = self.words.iter().copied();
+        let mut next = || words.next().unwrap_or(0);
         let mut reasons = self.reasons.into_vec().into_iter();
         let mut sims = Vec::new();
-        while let Some(head) = words.next() {
-            let mask = words.next().unwrap_or(0);
+        for _ in 0..next() {
+            let head = next();
+            let codes = next();
             let metrics = (0..METRICS.len())
-                .map(|i| (mask >> i & 1 == 1).then(|| f64::from_bits(words.next().unwrap_or(0))))
-                .collect();
-            let counters = std::array::from_fn(|_| words.next().unwrap_or(0));
+                .map(|i| match codes >> (2 * i) & 3 {
+                    0 => None,
+                    1 => Some(f64::from_bits(next())),
+                    2 => Some(0.0),
+                    _ => Some(1.0),
+                })
+                .collect::<Vec<_>>();
+            let counters = if head >> 2 & 1 == 1 {
+                let w = next();
+                let mask = (1 << SMALL_COUNTER) - 1;
+                [0, 1, 2].map(|k| w >> (k * SMALL_COUNTER) & mask)
+            } else {
+                std::array::from_fn(|_| next())
+            };
             let mut failed = |kind| Status::Failed {
                 kind,
                 reason: reasons.next().unwrap_or_default(),
@@ -402,7 +436,7 @@ impl PackedRecord {
                 _ => failed(FailureKind::WallClock),
             };
             sims.push(SimRecord {
-                condition: (head >> 2) as usize,
+                condition: (head >> 3) as usize,
                 metrics,
                 counters,
                 status,
