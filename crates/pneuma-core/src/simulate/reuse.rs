@@ -33,7 +33,7 @@ thread_local! {
 /// in run order at most 1.6 MB in 270 entries (the 243 B axes, which come
 /// back every 729 runs, and the 27 A axes of the current P1 x P2 block;
 /// 1 MiB integrates 1,232, 768 KiB 1,881), in a sweep's order (one A axis
-/// at a time, `pneuma_doe::order`) at most 0.67 MB in 244 (1 MiB still
+/// at a time, `pneuma_doe::order`) at most 0.67 MB in 243 (1 MiB still
 /// integrates 486; `examples/reuse_budget.rs`).
 pub const DEFAULT_REUSE_BUDGET: u64 = 2 << 20;
 
