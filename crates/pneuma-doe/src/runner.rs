@@ -5,6 +5,7 @@
 //! tolerance runs and fits all go through it; [`simulate_record`] is the
 //! one way a job turns parameters into a [`SimRecord`].
 
+use crate::order::{self, Schedule};
 use crate::study::{RunSpec, Study};
 use pneuma_core::config::ConfigError;
 use pneuma_core::metric_table::{metric_values, METRICS};
@@ -12,7 +13,7 @@ use pneuma_core::ode::Isa;
 use pneuma_core::simulate::{
     lanes_pay_off, lookup_hashes, simulate_many, simulate_reusing, AxisCache, DEFAULT_REUSE_BUDGET,
 };
-use pneuma_core::{simulate, Params, Run};
+use pneuma_core::{simulate, FailureKind, Params, Run};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
@@ -146,65 +147,60 @@ pub fn run_one_with(study: &Study, spec: &RunSpec, cache: Option<&AxisCache>) ->
 
 /// An axis cache of `budget` bytes for the runs `todo` (settings from
 /// `spec_of`, as for [`run_ordered_with`]), told the order in which they
-/// will look their axes up ([`AxisCache::planned`]), so that it keeps what
-/// is used again soonest and drops what is not used again. Each
-/// simulation's parameters are made once beforehand (in parallel) for the
-/// hashes of its two axis keys: 16 bytes a simulation.
+/// will look their axes up ([`AxisCache::planned`]): run order, so that it
+/// keeps what is used again soonest and drops what is not used again.
 pub fn planned_cache(
     study: &Study,
     todo: std::ops::Range<usize>,
     spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
     budget: u64,
 ) -> AxisCache {
-    planned(study, todo, spec_of, budget).0
+    let hashes = axis_hashes(study, todo, &spec_of);
+    AxisCache::planned(budget, hashes.into_iter().flatten().flatten())
 }
 
-/// At most this many consecutive runs in one of [`planned`]'s groups.
-const MAX_GROUP: usize = 16;
-
-/// [`planned_cache`], and `todo` cut into groups of consecutive runs
-/// that share an axis with the run before them (one simulation a run;
-/// otherwise runs of one): a group goes to one thread, so that two
-/// threads do not both integrate the axis that a new group brings (in a
-/// full factorial, the runs over the fastest factor's levels share the
-/// other cylinder's axis).
-fn planned(
+/// The look-up hashes of the two axis keys of every simulation of `todo`,
+/// run after run, noise conditions in order ([`lookup_hashes`]; None where
+/// no axis is looked up), in one allocation. Each simulation's parameters
+/// are made once beforehand (in parallel) for them: 24 bytes a simulation.
+fn axis_hashes(
     study: &Study,
     todo: std::ops::Range<usize>,
-    spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
-    budget: u64,
-) -> (AxisCache, Vec<std::ops::Range<usize>>) {
+    spec_of: &(impl Fn(usize) -> Option<RunSpec> + Sync),
+) -> Vec<Option<[u64; 2]>> {
     use rayon::prelude::*;
-    let conditions = study.noise_conditions.len();
-    let spec_of = &spec_of;
-    let per_run: Vec<Vec<[u64; 2]>> = todo
-        .clone()
+    let conditions = study.noise_conditions.len().max(1);
+    (0..todo.len() * conditions)
         .into_par_iter()
-        .map(|r| {
-            let spec = spec_of(r);
-            (0..conditions)
-                .filter_map(|c| {
-                    let p = study.params(spec.as_ref()?, c).ok()?;
-                    lookup_hashes(&p)
-                })
-                .collect()
+        .map(|i| {
+            let spec = spec_of(todo.start + i / conditions)?;
+            let p = study.params(&spec, i % conditions).ok()?;
+            lookup_hashes(&p)
         })
-        .collect();
-    let mut groups: Vec<std::ops::Range<usize>> = Vec::new();
-    for (k, r) in todo.enumerate() {
-        let shares = |prev: &[[u64; 2]], this: &[[u64; 2]]| match (prev, this) {
-            ([a], [b]) => a[0] == b[0] || a[1] == b[1],
-            _ => false,
-        };
-        match groups.last_mut() {
-            Some(g) if g.len() < MAX_GROUP && k > 0 && shares(&per_run[k - 1], &per_run[k]) => {
-                g.end = r + 1;
-            }
-            _ => groups.push(r..r + 1),
-        }
-    }
-    let hashes = per_run.into_iter().flatten().flatten();
-    (AxisCache::planned(budget, hashes), groups)
+        .collect()
+}
+
+/// The [`Schedule`] of `todo` ([`order::schedule`]: run order, or the runs
+/// of one axis together within the stretches it closes), and an axis cache
+/// of `budget` bytes planned for the order it gives: what a sweep with
+/// reuse runs by ([`run_scheduled`]).
+pub fn scheduled_cache(
+    study: &Study,
+    todo: std::ops::Range<usize>,
+    spec_of: &(impl Fn(usize) -> Option<RunSpec> + Sync),
+    budget: u64,
+) -> (AxisCache, Schedule) {
+    let hashes = axis_hashes(study, todo, spec_of);
+    let per_run = study.noise_conditions.len().max(1);
+    let sims = |k: u32| &hashes[k as usize * per_run..(k as usize + 1) * per_run];
+    let keys: Vec<_> = hashes.chunks(per_run).map(order::run_keys).collect();
+    let schedule = order::schedule(&keys);
+    drop(keys);
+    let looked_up = schedule
+        .order
+        .iter()
+        .flat_map(|&k| sims(k).iter().flatten().flatten().copied());
+    (AxisCache::planned(budget, looked_up), schedule)
 }
 
 /// How a sweep runs its simulations: sharing identical axis runs, and on
@@ -222,10 +218,11 @@ pub struct SweepWay {
 
 /// Runs `todo` and calls `sink` with each record in run order, the way
 /// every sweep does (the CLI's, Python's, a dask chunk's, the full-grid
-/// check): with `way.reuse` through a [`planned_cache`] of these runs of
-/// [`DEFAULT_REUSE_BUDGET`], which lives as long as the call; with
-/// `way.lanes`, where the lanes pay off, by [`run_ordered_lanes`], else by
-/// [`run_ordered_with`].
+/// check): with `way.lanes`, where the lanes pay off, by
+/// [`run_ordered_lanes`] (with `way.reuse` through a [`planned_cache`]);
+/// else with `way.reuse` by [`run_scheduled`], in the order of a
+/// [`scheduled_cache`] (each of its caches of [`DEFAULT_REUSE_BUDGET`],
+/// living as long as the call), and without by [`run_ordered_with`].
 /// The records are the same bits either way.
 pub fn run_ordered_as_sweep<E>(
     study: &Study,
@@ -249,13 +246,6 @@ pub fn run_ordered_as_sweep_mapped<T: Send, E>(
     map: impl Fn(RunRecord) -> T + Sync,
     sink: impl FnMut(T) -> Result<(), E>,
 ) -> Result<(), E> {
-    let (cache, groups) = match way.reuse {
-        true => {
-            let (c, g) = planned(study, todo.clone(), &spec_of, DEFAULT_REUSE_BUDGET);
-            (Some(c), Some(g))
-        }
-        false => (None, None),
-    };
     let isa = Isa::preferred();
     let pays_off = || {
         let spec = spec_of(todo.start)?;
@@ -263,35 +253,200 @@ pub fn run_ordered_as_sweep_mapped<T: Send, E>(
         Some(lanes_pay_off(&p, isa))
     };
     if way.lanes && pays_off() == Some(true) {
-        lanes_mapped(study, todo, spec_of, cache.as_ref(), isa, map, sink)
-    } else {
-        match groups {
-            Some(groups) => grouped_mapped(study, &groups, spec_of, cache.as_ref(), map, sink),
-            None => one_by_one_mapped(study, todo, spec_of, cache.as_ref(), map, sink),
-        }
+        let cache = way
+            .reuse
+            .then(|| planned_cache(study, todo.clone(), &spec_of, DEFAULT_REUSE_BUDGET));
+        return lanes_mapped(study, todo, spec_of, cache.as_ref(), isa, map, sink);
     }
+    if !way.reuse {
+        return one_by_one_mapped(study, todo, spec_of, None, map, sink);
+    }
+    let (cache, schedule) = scheduled_cache(study, todo.clone(), &spec_of, DEFAULT_REUSE_BUDGET);
+    scheduled_mapped(study, todo, &schedule, spec_of, &cache, map, sink)
 }
 
-/// [`one_by_one_mapped`], one group of consecutive runs per job.
-fn grouped_mapped<T: Send, E>(
+/// Runs `todo` in the order of `schedule` through `cache` (both from
+/// [`scheduled_cache`] for these runs) and calls `sink` with each record
+/// in run order, as a sweep with reuse does: the same records, bit for
+/// bit, as [`run_ordered`], whatever the thread count.
+pub fn run_scheduled<E>(
     study: &Study,
-    groups: &[std::ops::Range<usize>],
+    todo: std::ops::Range<usize>,
+    schedule: &Schedule,
     spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
-    cache: Option<&AxisCache>,
+    cache: &AxisCache,
+    sink: impl FnMut(RunRecord) -> Result<(), E>,
+) -> Result<(), E> {
+    scheduled_mapped(study, todo, schedule, spec_of, cache, |rec| rec, sink)
+}
+
+/// [`one_by_one_mapped`] through `cache`, one job of `schedule` at a time
+/// per thread, its runs in its order; the records reach `sink` in run
+/// order. When the schedule is not run order, the records are packed on
+/// the threads that made them ([`PackedRecord`]: a third of a record's
+/// bytes, whether it waits for its turn or for the sink's thread, which a
+/// loaded machine can leave behind), and turned by `map` on the sink's
+/// thread in their turn; a schedule reorders within stretches of at most
+/// [`order::MAX_SEGMENT`] runs, which bounds the records waiting.
+fn scheduled_mapped<T: Send, E>(
+    study: &Study,
+    todo: std::ops::Range<usize>,
+    schedule: &Schedule,
+    spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
+    cache: &AxisCache,
     map: impl Fn(RunRecord) -> T + Sync,
     mut sink: impl FnMut(T) -> Result<(), E>,
 ) -> Result<(), E> {
-    let per_group = groups.iter().map(|g| g.len()).max().unwrap_or(1);
+    let window = WAITING_PER_THREAD.div_ceil(schedule.longest_job());
+    let record = |k: u32| {
+        let run = todo.start + k as usize;
+        record_of(study, run, spec_of(run).as_ref(), Some(cache))
+    };
+    let jobs = 0..schedule.jobs();
+    if !schedule.reordered {
+        return run_indexed_within(
+            jobs,
+            window,
+            |j| {
+                schedule
+                    .job(j)
+                    .iter()
+                    .map(|&k| map(record(k)))
+                    .collect::<Vec<T>>()
+            },
+            |_, mapped| mapped.into_iter().try_for_each(&mut sink),
+        );
+    }
+    // Records made before their turn, by position in `todo`.
+    let mut waiting: BTreeMap<u32, PackedRecord> = BTreeMap::new();
+    let mut next = 0;
     run_indexed_within(
-        0..groups.len(),
-        WAITING_PER_THREAD.div_ceil(per_group),
-        |g| {
-            let runs = groups[g].clone();
-            runs.map(|run| map(record_of(study, run, spec_of(run).as_ref(), cache)))
-                .collect::<Vec<T>>()
+        jobs,
+        window,
+        |j| {
+            let job = schedule.job(j).iter();
+            job.map(|&k| (k, PackedRecord::of(&record(k))))
+                .collect::<Vec<_>>()
         },
-        |_, mapped| mapped.into_iter().try_for_each(&mut sink),
+        |_, packed| {
+            waiting.extend(packed);
+            while let Some(packed) = waiting.remove(&next) {
+                sink(map(packed.unpack()))?;
+                next += 1;
+            }
+            Ok(())
+        },
     )
+}
+
+/// A record packed while it waits for its turn, as words that give the
+/// same bits back, and the reasons of failed simulations apart: the
+/// number of simulations, then per simulation its condition, status and whether its counters are small;
+/// a 2-bit code a metric (none, a value that follows, 0.0 or 1.0: the
+/// flags, and most `moved` values, take no word); the values; and the
+/// counters, in one word when each is under 2^21. About 140 bytes in one
+/// allocation for a run of one simulation, against about 500 in a
+/// [`RunRecord`]'s three; the 3^8 grid keeps up to a block of 729 waiting.
+struct PackedRecord {
+    run: usize,
+    words: Box<[u64]>,
+    reasons: Box<[String]>,
+}
+
+const _: () = assert!(METRICS.len() <= 32, "a metric's 2-bit code in one word");
+
+/// Bits of each counter in a word of three small ones.
+const SMALL_COUNTER: u32 = 21;
+
+/// A metric's code in a [`PackedRecord`]: 1 when its value needs a word.
+fn metric_code(v: Option<f64>) -> u64 {
+    match v.map(f64::to_bits) {
+        None => 0,
+        Some(0) => 2,
+        Some(b) if b == 1f64.to_bits() => 3,
+        Some(_) => 1,
+    }
+}
+
+impl PackedRecord {
+    fn of(rec: &RunRecord) -> PackedRecord {
+        let mut words = Vec::with_capacity(1 + rec.sims.len() * (METRICS.len() + 5));
+        let mut reasons = Vec::new();
+        words.push(rec.sims.len() as u64);
+        for sim in &rec.sims {
+            debug_assert_eq!(sim.metrics.len(), METRICS.len());
+            let status = match &sim.status {
+                Status::Ok => 0,
+                Status::NotSettled => 1,
+                Status::Failed { kind, reason } => {
+                    reasons.push(reason.clone());
+                    2 + u64::from(*kind == FailureKind::WallClock)
+                }
+            };
+            let small = sim.counters.iter().all(|&c| c >> SMALL_COUNTER == 0);
+            let codes = (sim.metrics.iter().enumerate())
+                .fold(0, |m, (i, &v)| m | metric_code(v) << (2 * i));
+            words.push((sim.condition as u64) << 3 | u64::from(small) << 2 | status);
+            words.push(codes);
+            let values = sim.metrics.iter().filter(|&&v| metric_code(v) == 1);
+            words.extend(values.flatten().map(|v| v.to_bits()));
+            match (small, sim.counters) {
+                (true, [a, b, c]) => words.push(a | b << SMALL_COUNTER | c << (2 * SMALL_COUNTER)),
+                (false, counters) => words.extend(counters),
+            }
+        }
+        PackedRecord {
+            run: rec.run,
+            words: words.into_boxed_slice(),
+            reasons: reasons.into_boxed_slice(),
+        }
+    }
+
+    fn unpack(self) -> RunRecord {
+        let mut words = self.words.iter().copied();
+        let mut next = || words.next().unwrap_or(0);
+        let mut reasons = self.reasons.into_vec().into_iter();
+        let mut sims = Vec::new();
+        for _ in 0..next() {
+            let head = next();
+            let codes = next();
+            let metrics = (0..METRICS.len())
+                .map(|i| match codes >> (2 * i) & 3 {
+                    0 => None,
+                    1 => Some(f64::from_bits(next())),
+                    2 => Some(0.0),
+                    _ => Some(1.0),
+                })
+                .collect::<Vec<_>>();
+            let counters = if head >> 2 & 1 == 1 {
+                let w = next();
+                let mask = (1 << SMALL_COUNTER) - 1;
+                [0, 1, 2].map(|k| w >> (k * SMALL_COUNTER) & mask)
+            } else {
+                std::array::from_fn(|_| next())
+            };
+            let mut failed = |kind| Status::Failed {
+                kind,
+                reason: reasons.next().unwrap_or_default(),
+            };
+            let status = match head & 3 {
+                0 => Status::Ok,
+                1 => Status::NotSettled,
+                2 => failed(FailureKind::Other),
+                _ => failed(FailureKind::WallClock),
+            };
+            sims.push(SimRecord {
+                condition: (head >> 3) as usize,
+                metrics,
+                counters,
+                status,
+            });
+        }
+        RunRecord {
+            run: self.run,
+            sims,
+        }
+    }
 }
 
 /// The record of run `run` simulated on its own ([`run_one_with`]), or a
@@ -618,6 +773,133 @@ levels = [1.0, 2.0, 3.0]
 
     fn study() -> Study {
         Study::from_toml(STUDY, std::path::Path::new(".")).unwrap()
+    }
+
+    /// 81 runs whose A axis (stroke and supply of A) takes 3 keys in
+    /// each block of 27 runs, each key's runs spread over the block, and
+    /// whose B axis comes back in every block.
+    const INTERLEAVED: &str = r#"
+[study]
+name = "interleaved"
+design = "full-factorial"
+t_end = 0.05
+[[factor]]
+name = "SA"
+parameters = "cylinder_a.stroke"
+levels = [0.1, 0.2, 0.3]
+[[factor]]
+name = "SB"
+parameters = "cylinder_b.stroke"
+levels = [0.1, 0.2, 0.3]
+[[factor]]
+name = "PA"
+parameters = "cylinder_a.supply_pressure"
+levels = [601325.0, 701325.0, 801325.0]
+[[factor]]
+name = "PB"
+parameters = "cylinder_b.supply_pressure"
+levels = [151325.0, 201325.0, 251325.0]
+"#;
+
+    #[test]
+    fn a_reordered_sweep_delivers_the_records_of_run_order_in_run_order() {
+        let study = Study::from_toml(INTERLEAVED, std::path::Path::new(".")).unwrap();
+        let all = 1..study.run_count() + 1;
+        let spec_of = |r| study.run_spec(r);
+        let (_, schedule) = scheduled_cache(&study, all.clone(), &spec_of, DEFAULT_REUSE_BUDGET);
+        assert!(schedule.reordered, "{:?}", &schedule.order[..12]);
+        assert_ne!(schedule.order, (0..81).collect::<Vec<u32>>());
+        let mut plain = Vec::new();
+        run_ordered(&study, all.clone(), spec_of, |rec| {
+            plain.push(rec);
+            Ok::<(), ()>(())
+        })
+        .unwrap();
+        assert!(plain.iter().all(|r| r.sims[0].status.label() != "failed"));
+        let way = SweepWay {
+            reuse: true,
+            lanes: false,
+        };
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut got = Vec::new();
+            pool.install(|| {
+                run_ordered_as_sweep(&study, all.clone(), spec_of, way, |rec| {
+                    got.push(rec);
+                    Ok::<(), ()>(())
+                })
+            })
+            .unwrap();
+            assert!(got == plain, "{threads} threads");
+            // A sink error stops it there.
+            let mut seen = 0;
+            let stopped = pool.install(|| {
+                run_ordered_as_sweep(&study, all.clone(), spec_of, way, |_| {
+                    seen += 1;
+                    if seen == 30 {
+                        Err("disk full")
+                    } else {
+                        Ok(())
+                    }
+                })
+            });
+            assert_eq!((stopped, seen), (Err("disk full"), 30));
+        }
+    }
+
+    #[test]
+    fn a_packed_record_unpacks_to_the_same_bits() {
+        let study = study();
+        let mut recs = Vec::new();
+        run_ordered(
+            &study,
+            8..11,
+            |r| study.run_spec(r),
+            |rec| {
+                recs.push(rec);
+                Ok::<(), ()>(())
+            },
+        )
+        .unwrap();
+        let mut odd = recs[0].clone();
+        odd.sims[0].metrics[1] = Some(-0.0);
+        odd.sims[0].metrics[2] = None;
+        odd.sims[0].metrics[3] = Some(f64::NAN);
+        odd.sims.push(SimRecord::with_failure(
+            7,
+            Status::Failed {
+                kind: FailureKind::WallClock,
+                reason: "out of time".into(),
+            },
+        ));
+        odd.sims.push(SimRecord {
+            status: Status::NotSettled,
+            counters: [u64::MAX, 0, 3],
+            ..odd.sims[0].clone()
+        });
+        recs.push(odd);
+        let bits = |r: &RunRecord| {
+            format!("{r:?}")
+                + &format!(
+                    "{:?}",
+                    r.sims
+                        .iter()
+                        .map(|s| s
+                            .metrics
+                            .iter()
+                            .map(|m| m.map(f64::to_bits))
+                            .collect::<Vec<_>>())
+                        .collect::<Vec<_>>()
+                )
+        };
+        for rec in &recs {
+            assert_eq!(bits(&PackedRecord::of(rec).unpack()), bits(rec));
+        }
+        // The unknown run 10's failure keeps its reason.
+        assert!(matches!(&recs[2].sims[0].status, Status::Failed { .. }));
     }
 
     #[test]
