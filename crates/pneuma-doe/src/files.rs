@@ -3,7 +3,7 @@
 //! output never overwrites one of the command's own inputs.
 
 use std::fs::{File, OpenOptions};
-use std::io::{self, Write};
+use std::io::{self, Seek, Write};
 use std::path::{Path, PathBuf};
 
 /// Why an output folder cannot be used.
@@ -84,8 +84,15 @@ impl DirLock {
             }
             Err(std::fs::TryLockError::Error(e)) => return Err(io_at(&path)(e)),
         }
-        file.set_len(0).map_err(io_at(&path))?;
-        write!(file, "{}", std::process::id()).map_err(io_at(&path))?;
+        // Written over the old pid, then cut to length: a set_len(0) first
+        // would free the file's block, which a filesystem mounted with
+        // `discard` sends to the disk before it returns (see [`free_apart`]).
+        let pid = std::process::id().to_string();
+        let written = file
+            .seek(io::SeekFrom::Start(0))
+            .and_then(|_| file.write_all(pid.as_bytes()))
+            .and_then(|()| file.set_len(pid.len() as u64));
+        written.map_err(io_at(&path))?;
         Ok(DirLock { _file: file })
     }
 }
@@ -184,15 +191,44 @@ impl Staged {
         self.sync.as_ref().is_none_or(Syncing::is_finished)
     }
 
-    /// Waits for the fsync, then renames the file over its target.
+    /// Waits for the fsync, then renames the file over its target (whose
+    /// blocks are freed apart: [`free_apart`]).
     pub fn commit(mut self) -> Result<(), FilesError> {
         let synced = self.sync.take().map_or(Ok(()), Syncing::wait);
+        let old = hold(&self.path);
         let result = synced.and_then(|()| std::fs::rename(&self.tmp, &self.path));
         if result.is_ok() {
             // Nothing left to remove.
             self.tmp = PathBuf::new();
+            free_apart(old);
         }
         result.map_err(io_at(&self.path))
+    }
+}
+
+/// The regular file at `path`, if there is one, held open so that
+/// replacing it (a rename over it, or removing it) does not free its
+/// blocks yet: that waits for [`free_apart`].
+pub(crate) fn hold(path: &Path) -> Option<File> {
+    let regular = std::fs::symlink_metadata(path).is_ok_and(|m| m.is_file());
+    regular.then(|| File::open(path).ok()).flatten()
+}
+
+/// Closes `old`, a [`hold`] on a file whose name is gone, on a thread of
+/// its own: the file's blocks are freed at that close. A filesystem
+/// mounted with `discard` (ext4 here) sends the freed blocks to the disk
+/// and waits for it before the close returns; replacing the outputs of
+/// a previous sweep (runs.csv, study.toml, analysis.json, report.md) took
+/// 0.3-4 ms a file that way on the thread that replaced them, the
+/// sweep's critical path, under load. A process that exits meanwhile
+/// waits for the close, so no file is left behind either way.
+pub(crate) fn free_apart(old: Option<File>) {
+    if let Some(old) = old {
+        // When no thread can be started, the closure and the file are
+        // dropped here.
+        let _ = std::thread::Builder::new()
+            .name("pneuma-free".into())
+            .spawn(move || drop(old));
     }
 }
 

@@ -2,7 +2,7 @@
 //! `--resume` (a torn last line from a hard kill is dropped), and the copy
 //! of the study that a resume must match.
 
-use crate::files::{sync_in_background, Staged, Syncing};
+use crate::files::{free_apart, hold, sync_in_background, Staged, Syncing};
 use crate::responses::{response, run_sn};
 use crate::runner::{RunRecord, SimRecord, Status};
 use crate::study::Study;
@@ -482,7 +482,18 @@ impl Opening {
                     .open(path)
                     .map_err(io_err(path))?
             }
-            None => File::create(path).map_err(io_err(path))?,
+            // A new file in place of the old one (removed, not truncated:
+            // its blocks are freed apart, files::free_apart).
+            None => {
+                let old = hold(path);
+                if old.is_some() {
+                    // If it cannot be removed, creating it truncates it.
+                    let _ = std::fs::remove_file(path);
+                }
+                let file = File::create(path).map_err(io_err(path))?;
+                free_apart(old);
+                file
+            }
         };
         let mut out = BufWriter::new(file);
         let header: &[u8] = match self.keep_bytes {
