@@ -8,7 +8,7 @@ use anyhow::Context;
 use pneuma_doe::files::stage;
 use pneuma_doe::report::write_report;
 use pneuma_doe::study::Study;
-use pneuma_doe::sweep::{stage_analysis, sweep, SweepOptions};
+use pneuma_doe::sweep::{stage_analysis, sweep_and, SweepOptions};
 use pneuma_doe::trajectories::run_trajectories;
 use std::io::Write;
 use std::path::PathBuf;
@@ -66,22 +66,26 @@ pub fn run(args: SweepArgs) -> Result<(), Failure> {
         reuse: !args.no_reuse,
         lanes: !args.no_lanes,
     };
-    let result = sweep(&study, &options, |done, _| bar.set(done)).map_err(|e| {
+    // Both files at once (on two threads when there are two), each one's
+    // fsync overlapping the other's writing and runs.csv's last one; put
+    // in place in this order once runs.csv is on the disk.
+    let stage_both = |result: &_| {
+        rayon::join(
+            || stage_analysis(&out_dir.join("analysis.json"), result),
+            // Streamed: a large grid's per-run tables are never one string.
+            || {
+                stage(&out_dir.join("report.md"), |w| {
+                    write_report(w, &study, result)
+                })
+            },
+        )
+    };
+    let swept = sweep_and(&study, &options, |done, _| bar.set(done), stage_both);
+    let (result, (analysis, report)) = swept.map_err(|e| {
         let input = e.is_input();
         Failure::from_doe(e, input)
     })?;
     bar.finish();
-    // Both files at once (on two threads when there are two), each one's
-    // fsync overlapping the other's writing; put in place in this order.
-    let (analysis, report) = rayon::join(
-        || stage_analysis(&out_dir.join("analysis.json"), &result),
-        // Streamed: a large grid's per-run tables are never one string.
-        || {
-            stage(&out_dir.join("report.md"), |w| {
-                write_report(w, &study, &result)
-            })
-        },
-    );
     analysis.or_run()?.commit().or_run()?;
     report
         .and_then(|r| r.commit())

@@ -156,6 +156,8 @@ pub(crate) enum Syncing {
     Running(std::thread::JoinHandle<io::Result<()>>),
     /// Done (here, when no thread could be started).
     Done(io::Result<()>),
+    /// An earlier sync and a later one, both under way ([`Syncing::after`]).
+    Both(Box<[Syncing; 2]>),
 }
 
 impl Syncing {
@@ -164,6 +166,17 @@ impl Syncing {
         match self {
             Syncing::Running(handle) => handle.is_finished(),
             Syncing::Done(_) => true,
+            Syncing::Both(both) => both.iter().all(Syncing::is_finished),
+        }
+    }
+
+    /// This sync and `earlier` as one: [`wait`](Self::wait) waits for
+    /// both and gives the earlier's error first. So a new sync need not
+    /// wait for the one before it to begin.
+    pub(crate) fn after(self, earlier: Option<Syncing>) -> Syncing {
+        match earlier {
+            Some(earlier) => Syncing::Both(Box::new([earlier, self])),
+            None => self,
         }
     }
 
@@ -174,6 +187,11 @@ impl Syncing {
                 .join()
                 .unwrap_or_else(|_| Err(io::Error::other("the fsync thread panicked"))),
             Syncing::Done(result) => result,
+            Syncing::Both(both) => {
+                let [earlier, later] = *both;
+                let earlier = earlier.wait();
+                earlier.and(later.wait())
+            }
         }
     }
 }
@@ -288,6 +306,28 @@ mod tests {
         }
         drop(first);
         assert!(DirLock::acquire(&d).is_ok());
+    }
+
+    #[test]
+    fn a_sync_after_another_waits_for_both_and_gives_the_earlier_error_first() {
+        let failed = |what: &str| Syncing::Done(Err(io::Error::other(what.to_string())));
+        let ok = || Syncing::Done(Ok(()));
+        let both = failed("later").after(Some(failed("earlier")));
+        assert!(both.is_finished());
+        assert_eq!(both.wait().unwrap_err().to_string(), "earlier");
+        let later_only = failed("later").after(Some(ok()));
+        assert_eq!(later_only.wait().unwrap_err().to_string(), "later");
+        assert!(ok().after(None).wait().is_ok());
+        // One under way: not finished until it is, and waited for.
+        let (tx, rx) = std::sync::mpsc::channel::<()>();
+        let running = Syncing::Running(std::thread::spawn(move || {
+            rx.recv().ok();
+            Err(io::Error::other("slow"))
+        }));
+        let both = ok().after(Some(running));
+        assert!(!both.is_finished());
+        tx.send(()).unwrap();
+        assert_eq!(both.wait().unwrap_err().to_string(), "slow");
     }
 
     #[test]

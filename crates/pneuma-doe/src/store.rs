@@ -448,17 +448,20 @@ impl RunWriter {
 
     /// Closes runs.csv after its last run: the fdatasync of everything
     /// written runs on a thread of its own while the caller goes on (the
-    /// analysis); the sweep is done when [`Syncing::wait`] says so.
+    /// analysis); the sweep is done when [`Syncing::wait`] says so. An
+    /// fdatasync still under way (every [`crate::record_log::SYNC_EVERY`]
+    /// runs) is not waited for here but with the last one: under a busy
+    /// disk it took up to tens of ms, all of it serial after the last run.
     pub fn finish(mut self) -> Result<Syncing, StoreError> {
-        self.wait_for_sync()?;
         self.file()?;
+        let earlier = self.syncing.take();
         let Some(out) = self.out.take() else {
             return Err(io_err(&self.path)(io::Error::other("could not be opened")));
         };
         let file = out
             .into_inner()
             .map_err(|e| io_err(&self.path)(e.into_error()))?;
-        Ok(sync_in_background(file, File::sync_data))
+        Ok(sync_in_background(file, File::sync_data).after(earlier))
     }
 }
 

@@ -131,8 +131,22 @@ fn tie_tolerance(study: &Study, responses: impl Iterator<Item = Option<f64>>) ->
 pub fn sweep(
     study: &Study,
     options: &SweepOptions,
-    mut progress: impl FnMut(usize, usize),
+    progress: impl FnMut(usize, usize),
 ) -> Result<SweepResult, SweepError> {
+    sweep_and(study, options, progress, |_| ()).map(|(result, ())| result)
+}
+
+/// [`sweep`], and `then(&result)` called while runs.csv's last
+/// fdatasync is still under way: the CLI stages analysis.json and
+/// report.md there, so their writing and fsyncs overlap that of runs.csv
+/// (under a busy disk it took 0.1-5 ms, serial after the analysis). As
+/// with [`sweep`], runs.csv is on the disk when this returns.
+pub fn sweep_and<T>(
+    study: &Study,
+    options: &SweepOptions,
+    mut progress: impl FnMut(usize, usize),
+    then: impl FnOnce(&SweepResult) -> T,
+) -> Result<(SweepResult, T), SweepError> {
     let check_full = options.check_full || study.file.study.check_full;
     // Refused before the first run, not found too large after the last.
     let grid = check_full.then(|| full_grid_design(study)).transpose()?;
@@ -178,15 +192,19 @@ pub fn sweep(
         lanes: options.lanes,
     };
     run_ordered_as_sweep_mapped(study, todo, spec_of, way, text, sink)?;
-    // runs.csv's last fdatasync overlaps the analysis; the sweep returns
-    // once both are done.
+    // runs.csv's last fdatasync overlaps the analysis and `then`; the
+    // sweep returns once all are done.
     let synced = writer.finish()?;
-    let result = finish_with_grid(study, outcomes, resumed_runs, grid.as_ref(), options.reuse);
+    let done = finish_with_grid(study, outcomes, resumed_runs, grid.as_ref(), options.reuse)
+        .map(|result| {
+            let then = then(&result);
+            (result, then)
+        });
     synced.wait().map_err(|source| StoreError::Io {
         path: runs_path.display().to_string(),
         source,
     })?;
-    result
+    done
 }
 
 /// Reads back the complete runs of `runs_path` into `outcomes` (verified
