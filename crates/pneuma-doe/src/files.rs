@@ -136,6 +136,36 @@ pub fn stage(
     }
 }
 
+/// [`stage`] of `bytes`, whose writing too is done on the fsync's
+/// thread: the caller only starts it. For a file written before work
+/// that does not need it yet (a sweep's study copy, before its first
+/// run: creating and writing it took 0.9-1.9 ms there under load,
+/// uprobe timestamps). Its errors come at [`Staged::commit`].
+pub fn stage_apart(path: &Path, bytes: Vec<u8>) -> Staged {
+    let tmp = temp_path(path);
+    let job = std::sync::Arc::new((tmp.clone(), bytes));
+    let theirs = std::sync::Arc::clone(&job);
+    let spawned = std::thread::Builder::new()
+        .name("pneuma-fsync".into())
+        .spawn(move || write_synced(&theirs.0, &theirs.1));
+    let sync = match spawned {
+        Ok(handle) => Syncing::Running(handle),
+        Err(_) => Syncing::Done(write_synced(&job.0, &job.1)),
+    };
+    Staged {
+        tmp,
+        path: path.to_path_buf(),
+        sync: Some(sync),
+    }
+}
+
+/// Creates `path` with `bytes` in it and fsyncs it.
+fn write_synced(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    let mut file = File::create(path)?;
+    file.write_all(bytes)?;
+    file.sync_all()
+}
+
 /// Runs `sync` (fsync or fdatasync) of `file` on a thread of its own, or
 /// here when no thread can be started.
 pub(crate) fn sync_in_background(file: File, sync: fn(&File) -> io::Result<()>) -> Syncing {
@@ -252,6 +282,10 @@ pub(crate) fn free_apart(old: Option<File>) {
 
 impl Drop for Staged {
     fn drop(&mut self) {
+        // A file still being written ([`stage_apart`]) is removed after.
+        if let Some(sync) = self.sync.take() {
+            let _ = sync.wait();
+        }
         if !self.tmp.as_os_str().is_empty() {
             let _ = std::fs::remove_file(&self.tmp);
         }
@@ -328,6 +362,22 @@ mod tests {
         assert!(!both.is_finished());
         tx.send(()).unwrap();
         assert_eq!(both.wait().unwrap_err().to_string(), "slow");
+    }
+
+    #[test]
+    fn a_file_staged_apart_is_in_place_at_commit_and_gone_when_dropped() {
+        let d = scratch("apart");
+        std::fs::create_dir_all(&d).unwrap();
+        let p = d.join("copy.toml");
+        std::fs::write(&p, "old").unwrap();
+        stage_apart(&p, b"new".to_vec()).commit().unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "new");
+        drop(stage_apart(&p, b"newer".to_vec()));
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "new");
+        assert!(!temp_path(&p).exists());
+        // Its write's error comes at the commit.
+        let nowhere = d.join("no-such-folder").join("copy.toml");
+        assert!(stage_apart(&nowhere, b"x".to_vec()).commit().is_err());
     }
 
     #[test]

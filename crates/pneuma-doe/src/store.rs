@@ -782,14 +782,14 @@ fn study_copy_text(study: &Study) -> String {
     text
 }
 
-/// Writes the study copy that a later `--resume` compares against, up to
-/// its fsync (under way); [`RunWriter`] puts it in place.
+/// Writes the study copy that a later `--resume` compares against and
+/// fsyncs it, both under way ([`crate::files::stage_apart`]); [`RunWriter`]
+/// puts it in place.
 pub(crate) fn stage_study_copy(path: &Path, study: &Study) -> Result<Staged, StoreError> {
     let text = study_copy_text(study);
-    crate::files::stage(path, |w| w.write_all(text.as_bytes())).map_err(|e| StoreError::Io {
-        path: path.display().to_string(),
-        source: io::Error::other(e.to_string()),
-    })
+    // Written on a thread of its own: nothing needs it before runs.csv
+    // opens, at the first run.
+    Ok(crate::files::stage_apart(path, text.into_bytes()))
 }
 
 /// Refuses a resume whose study differs from the copy, naming the keys.
