@@ -3,7 +3,7 @@
 //! output never overwrites one of the command's own inputs.
 
 use std::fs::{File, OpenOptions};
-use std::io::{self, Write};
+use std::io::{self, Seek, Write};
 use std::path::{Path, PathBuf};
 
 /// Why an output folder cannot be used.
@@ -84,8 +84,15 @@ impl DirLock {
             }
             Err(std::fs::TryLockError::Error(e)) => return Err(io_at(&path)(e)),
         }
-        file.set_len(0).map_err(io_at(&path))?;
-        write!(file, "{}", std::process::id()).map_err(io_at(&path))?;
+        // Written over the old pid, then cut to length: a set_len(0) first
+        // would free the file's block, which a filesystem mounted with
+        // `discard` sends to the disk before it returns (see [`free_apart`]).
+        let pid = std::process::id().to_string();
+        let written = file
+            .seek(io::SeekFrom::Start(0))
+            .and_then(|_| file.write_all(pid.as_bytes()))
+            .and_then(|()| file.set_len(pid.len() as u64));
+        written.map_err(io_at(&path))?;
         Ok(DirLock { _file: file })
     }
 }
@@ -129,6 +136,36 @@ pub fn stage(
     }
 }
 
+/// [`stage`] of `bytes`, whose writing too is done on the fsync's
+/// thread: the caller only starts it. For a file written before work
+/// that does not need it yet (a sweep's study copy, before its first
+/// run: creating and writing it took 0.9-1.9 ms there under load,
+/// uprobe timestamps). Its errors come at [`Staged::commit`].
+pub fn stage_apart(path: &Path, bytes: Vec<u8>) -> Staged {
+    let tmp = temp_path(path);
+    let job = std::sync::Arc::new((tmp.clone(), bytes));
+    let theirs = std::sync::Arc::clone(&job);
+    let spawned = std::thread::Builder::new()
+        .name("pneuma-fsync".into())
+        .spawn(move || write_synced(&theirs.0, &theirs.1));
+    let sync = match spawned {
+        Ok(handle) => Syncing::Running(handle),
+        Err(_) => Syncing::Done(write_synced(&job.0, &job.1)),
+    };
+    Staged {
+        tmp,
+        path: path.to_path_buf(),
+        sync: Some(sync),
+    }
+}
+
+/// Creates `path` with `bytes` in it and fsyncs it.
+fn write_synced(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    let mut file = File::create(path)?;
+    file.write_all(bytes)?;
+    file.sync_all()
+}
+
 /// Runs `sync` (fsync or fdatasync) of `file` on a thread of its own, or
 /// here when no thread can be started.
 pub(crate) fn sync_in_background(file: File, sync: fn(&File) -> io::Result<()>) -> Syncing {
@@ -149,6 +186,8 @@ pub(crate) enum Syncing {
     Running(std::thread::JoinHandle<io::Result<()>>),
     /// Done (here, when no thread could be started).
     Done(io::Result<()>),
+    /// An earlier sync and a later one, both under way ([`Syncing::after`]).
+    Both(Box<[Syncing; 2]>),
 }
 
 impl Syncing {
@@ -157,6 +196,17 @@ impl Syncing {
         match self {
             Syncing::Running(handle) => handle.is_finished(),
             Syncing::Done(_) => true,
+            Syncing::Both(both) => both.iter().all(Syncing::is_finished),
+        }
+    }
+
+    /// This sync and `earlier` as one: [`wait`](Self::wait) waits for
+    /// both and gives the earlier's error first. So a new sync need not
+    /// wait for the one before it to begin.
+    pub(crate) fn after(self, earlier: Option<Syncing>) -> Syncing {
+        match earlier {
+            Some(earlier) => Syncing::Both(Box::new([earlier, self])),
+            None => self,
         }
     }
 
@@ -167,6 +217,11 @@ impl Syncing {
                 .join()
                 .unwrap_or_else(|_| Err(io::Error::other("the fsync thread panicked"))),
             Syncing::Done(result) => result,
+            Syncing::Both(both) => {
+                let [earlier, later] = *both;
+                let earlier = earlier.wait();
+                earlier.and(later.wait())
+            }
         }
     }
 }
@@ -184,20 +239,53 @@ impl Staged {
         self.sync.as_ref().is_none_or(Syncing::is_finished)
     }
 
-    /// Waits for the fsync, then renames the file over its target.
+    /// Waits for the fsync, then renames the file over its target (whose
+    /// blocks are freed apart: [`free_apart`]).
     pub fn commit(mut self) -> Result<(), FilesError> {
         let synced = self.sync.take().map_or(Ok(()), Syncing::wait);
+        let old = hold(&self.path);
         let result = synced.and_then(|()| std::fs::rename(&self.tmp, &self.path));
         if result.is_ok() {
             // Nothing left to remove.
             self.tmp = PathBuf::new();
+            free_apart(old);
         }
         result.map_err(io_at(&self.path))
     }
 }
 
+/// The regular file at `path`, if there is one, held open so that
+/// replacing it (a rename over it, or removing it) does not free its
+/// blocks yet: that waits for [`free_apart`].
+pub(crate) fn hold(path: &Path) -> Option<File> {
+    let regular = std::fs::symlink_metadata(path).is_ok_and(|m| m.is_file());
+    regular.then(|| File::open(path).ok()).flatten()
+}
+
+/// Closes `old`, a [`hold`] on a file whose name is gone, on a thread of
+/// its own: the file's blocks are freed at that close. A filesystem
+/// mounted with `discard` (ext4 here) sends the freed blocks to the disk
+/// and waits for it before the close returns; replacing the outputs of
+/// a previous sweep (runs.csv, study.toml, analysis.json, report.md) took
+/// 0.3-4 ms a file that way on the thread that replaced them, the
+/// sweep's critical path, under load. A process that exits meanwhile
+/// waits for the close, so no file is left behind either way.
+pub(crate) fn free_apart(old: Option<File>) {
+    if let Some(old) = old {
+        // When no thread can be started, the closure and the file are
+        // dropped here.
+        let _ = std::thread::Builder::new()
+            .name("pneuma-free".into())
+            .spawn(move || drop(old));
+    }
+}
+
 impl Drop for Staged {
     fn drop(&mut self) {
+        // A file still being written ([`stage_apart`]) is removed after.
+        if let Some(sync) = self.sync.take() {
+            let _ = sync.wait();
+        }
         if !self.tmp.as_os_str().is_empty() {
             let _ = std::fs::remove_file(&self.tmp);
         }
@@ -252,6 +340,44 @@ mod tests {
         }
         drop(first);
         assert!(DirLock::acquire(&d).is_ok());
+    }
+
+    #[test]
+    fn a_sync_after_another_waits_for_both_and_gives_the_earlier_error_first() {
+        let failed = |what: &str| Syncing::Done(Err(io::Error::other(what.to_string())));
+        let ok = || Syncing::Done(Ok(()));
+        let both = failed("later").after(Some(failed("earlier")));
+        assert!(both.is_finished());
+        assert_eq!(both.wait().unwrap_err().to_string(), "earlier");
+        let later_only = failed("later").after(Some(ok()));
+        assert_eq!(later_only.wait().unwrap_err().to_string(), "later");
+        assert!(ok().after(None).wait().is_ok());
+        // One under way: not finished until it is, and waited for.
+        let (tx, rx) = std::sync::mpsc::channel::<()>();
+        let running = Syncing::Running(std::thread::spawn(move || {
+            rx.recv().ok();
+            Err(io::Error::other("slow"))
+        }));
+        let both = ok().after(Some(running));
+        assert!(!both.is_finished());
+        tx.send(()).unwrap();
+        assert_eq!(both.wait().unwrap_err().to_string(), "slow");
+    }
+
+    #[test]
+    fn a_file_staged_apart_is_in_place_at_commit_and_gone_when_dropped() {
+        let d = scratch("apart");
+        std::fs::create_dir_all(&d).unwrap();
+        let p = d.join("copy.toml");
+        std::fs::write(&p, "old").unwrap();
+        stage_apart(&p, b"new".to_vec()).commit().unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "new");
+        drop(stage_apart(&p, b"newer".to_vec()));
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "new");
+        assert!(!temp_path(&p).exists());
+        // Its write's error comes at the commit.
+        let nowhere = d.join("no-such-folder").join("copy.toml");
+        assert!(stage_apart(&nowhere, b"x".to_vec()).commit().is_err());
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! `--resume` (a torn last line from a hard kill is dropped), and the copy
 //! of the study that a resume must match.
 
-use crate::files::{sync_in_background, Staged, Syncing};
+use crate::files::{free_apart, hold, sync_in_background, Staged, Syncing};
 use crate::responses::{response, run_sn};
 use crate::runner::{RunRecord, SimRecord, Status};
 use crate::study::Study;
@@ -448,17 +448,20 @@ impl RunWriter {
 
     /// Closes runs.csv after its last run: the fdatasync of everything
     /// written runs on a thread of its own while the caller goes on (the
-    /// analysis); the sweep is done when [`Syncing::wait`] says so.
+    /// analysis); the sweep is done when [`Syncing::wait`] says so. An
+    /// fdatasync still under way (every [`crate::record_log::SYNC_EVERY`]
+    /// runs) is not waited for here but with the last one: under a busy
+    /// disk it took up to tens of ms, all of it serial after the last run.
     pub fn finish(mut self) -> Result<Syncing, StoreError> {
-        self.wait_for_sync()?;
         self.file()?;
+        let earlier = self.syncing.take();
         let Some(out) = self.out.take() else {
             return Err(io_err(&self.path)(io::Error::other("could not be opened")));
         };
         let file = out
             .into_inner()
             .map_err(|e| io_err(&self.path)(e.into_error()))?;
-        Ok(sync_in_background(file, File::sync_data))
+        Ok(sync_in_background(file, File::sync_data).after(earlier))
     }
 }
 
@@ -482,7 +485,18 @@ impl Opening {
                     .open(path)
                     .map_err(io_err(path))?
             }
-            None => File::create(path).map_err(io_err(path))?,
+            // A new file in place of the old one (removed, not truncated:
+            // its blocks are freed apart, files::free_apart).
+            None => {
+                let old = hold(path);
+                if old.is_some() {
+                    // If it cannot be removed, creating it truncates it.
+                    let _ = std::fs::remove_file(path);
+                }
+                let file = File::create(path).map_err(io_err(path))?;
+                free_apart(old);
+                file
+            }
         };
         let mut out = BufWriter::new(file);
         let header: &[u8] = match self.keep_bytes {
@@ -768,14 +782,14 @@ fn study_copy_text(study: &Study) -> String {
     text
 }
 
-/// Writes the study copy that a later `--resume` compares against, up to
-/// its fsync (under way); [`RunWriter`] puts it in place.
+/// Writes the study copy that a later `--resume` compares against and
+/// fsyncs it, both under way ([`crate::files::stage_apart`]); [`RunWriter`]
+/// puts it in place.
 pub(crate) fn stage_study_copy(path: &Path, study: &Study) -> Result<Staged, StoreError> {
     let text = study_copy_text(study);
-    crate::files::stage(path, |w| w.write_all(text.as_bytes())).map_err(|e| StoreError::Io {
-        path: path.display().to_string(),
-        source: io::Error::other(e.to_string()),
-    })
+    // Written on a thread of its own: nothing needs it before runs.csv
+    // opens, at the first run.
+    Ok(crate::files::stage_apart(path, text.into_bytes()))
 }
 
 /// Refuses a resume whose study differs from the copy, naming the keys.
