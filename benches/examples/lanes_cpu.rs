@@ -11,6 +11,11 @@
 //!   (`joint_on_lanes`).
 //!
 //! `cargo run --release -p pneuma-bench --example lanes_cpu [STEP] [REPS]`
+//!
+//! For profiling one variant at a time: `LANES_ONLY=avx512` (a
+//! comma-separated list of scalar, avx512, avx2, sse2) measures only
+//! those (the ratios then against the first), `LANES_PAPER_ONLY=1` skips
+//! the physical profile.
 
 use pneuma_core::model::{PneumaticModel, N_STATIC};
 use pneuma_core::ode::{integrate, integrate_lanes, Isa};
@@ -30,8 +35,14 @@ fn main() {
         .map(|a| a.parse::<usize>().expect("a count"));
     let step = args.next().unwrap_or(4);
     let reps = args.next().unwrap_or(3);
+    let only = std::env::var("LANES_ONLY").ok();
     let variants: Vec<Option<Isa>> = std::iter::once(None)
         .chain(Isa::ALL.into_iter().filter(|i| i.available()).map(Some))
+        .filter(|v| {
+            let name = v.map_or("scalar", Isa::name);
+            only.as_deref()
+                .is_none_or(|o| o.split(',').any(|n| n == name))
+        })
         .collect();
     let paper = pneuma_bench::moving_grid_designs(step);
     measure(
@@ -43,6 +54,9 @@ fn main() {
             black_box(simulate_many(&paper, None, isa));
         },
     );
+    if std::env::var_os("LANES_PAPER_ONLY").is_some() {
+        return;
+    }
     let physical = pneuma_bench::moving_physical_designs(4 * step);
     let systems: Vec<PneumaticModel<N_STATIC>> = physical
         .iter()

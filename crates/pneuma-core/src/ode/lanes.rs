@@ -7,8 +7,8 @@
 //! of the list. What runs across the lanes at once is the arithmetic of the
 //! stages (the stage points, the right-hand sides' combinations, the
 //! products with W⁻¹, y1 and the error estimate), in structure-of-arrays
-//! form: loops over `[f64; L]` that the compiler turns into AVX-512, AVX2 or
-//! SSE2 instructions, chosen at run time ([`Isa`]). W is inverted across
+//! form: operations on `[f64; L]`, one AVX-512, AVX or SSE2 instruction
+//! each ([`simd`]), the instruction set chosen at run time ([`Isa`]). W is inverted across
 //! the lanes when it is small (an axis), or factorised across them when
 //! every lane's J is one coupled block and quadratures (the joint model:
 //! [`block`]); any other W is factorised lane by lane. The right-hand side,
@@ -24,7 +24,9 @@
 use nalgebra::{Const, DimMin, SVector};
 
 mod block;
+mod simd;
 use block::{BlockLayout, BlockLu, LayoutCache};
+use simd::Simd;
 
 use super::control::{error_norm, StepController};
 use super::dense::DenseStep;
@@ -171,7 +173,8 @@ where
         }
     }
     let _ = isa;
-    drive::<N, K, T, S, 2>(problems, observe)
+    // SAFETY: 2 lanes need SSE2, which every x86-64 has (elsewhere, none).
+    drive::<N, K, T, S, 2>(unsafe { Simd::new() }, problems, observe)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -183,7 +186,8 @@ unsafe fn drive_avx512<const N: usize, const K: usize, T: RosenbrockScheme<K>, S
 where
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
-    drive::<N, K, T, S, 8>(problems, observe)
+    // SAFETY: the caller checked AVX-512F.
+    drive::<N, K, T, S, 8>(unsafe { Simd::new() }, problems, observe)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -195,7 +199,8 @@ unsafe fn drive_avx2<const N: usize, const K: usize, T: RosenbrockScheme<K>, S: 
 where
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
-    drive::<N, K, T, S, 4>(problems, observe)
+    // SAFETY: the caller checked AVX2.
+    drive::<N, K, T, S, 4>(unsafe { Simd::new() }, problems, observe)
 }
 
 /// One problem on a lane: the state of a [`Solver`](super::Solver) and of
@@ -223,6 +228,10 @@ struct Lane<'a, const N: usize, const K: usize, T, S> {
     last: bool,
     /// The layout of W's structure for a factorisation across the lanes.
     layout: LayoutCache<N>,
+    /// The interpolant of the last accepted step, built in place as the
+    /// solver builds it (a few hundred bytes: returning a new one per step
+    /// was two copies, 5% of the lanes' time).
+    dense: DenseStep<N>,
 }
 
 /// What a lane does next.
@@ -265,6 +274,7 @@ where
             singular: 0,
             last: false,
             layout: LayoutCache::new(),
+            dense: DenseStep::constant(p.t0, p.y0),
         })
     }
 
@@ -357,13 +367,11 @@ where
             y: &self.y,
             f: &self.f,
         };
-        let dense = self.method.accept(at, h, &trial.y1);
-        let dense = if self.last {
-            dense.with_end_time(t1)
-        } else {
-            dense
-        };
-        observe(self.problem, &dense);
+        self.method.accept_into(at, h, &trial.y1, &mut self.dense);
+        if self.last {
+            self.dense.set_end_time(t1);
+        }
+        observe(self.problem, &self.dense);
         self.t = t1;
         self.y = trial.y1;
         self.f_valid = false;
@@ -441,6 +449,7 @@ impl<const N: usize, const K: usize, const L: usize> Soa<N, K, L> {
 /// The lanes' loop: fill, one trial round for every busy lane, refill.
 #[inline(always)]
 fn drive<const N: usize, const K: usize, T, S, const L: usize>(
+    simd: Simd<L>,
     problems: &[LaneProblem<'_, N, S>],
     mut observe: impl FnMut(usize, &DenseStep<N>),
 ) -> Outcomes
@@ -473,6 +482,7 @@ where
             }
         }
         let solve = factor_round(
+            simd,
             T::TABLEAU.gamma,
             &mut soa,
             &mut lanes,
@@ -482,7 +492,7 @@ where
         if !ready.contains(&true) {
             continue;
         }
-        stage_round::<N, K, T, S, L>(T::TABLEAU, &mut soa, &lanes, &ready, solve);
+        stage_round::<N, K, T, S, L>(simd, T::TABLEAU, &mut soa, &lanes, &ready, solve);
         for (l, slot) in lanes.iter_mut().enumerate() {
             let Some(lane) = slot.as_mut().filter(|_| ready[l]) else {
                 continue;
@@ -525,6 +535,7 @@ enum Solve {
 /// W is singular leaves `ready` (it retries or fails).
 #[inline(always)]
 fn factor_round<const N: usize, const K: usize, T, S, const L: usize>(
+    simd: Simd<L>,
     gamma: f64,
     soa: &mut Soa<N, K, L>,
     lanes: &mut [Option<Lane<'_, N, K, T, S>>; L],
@@ -548,13 +559,10 @@ where
         }
     }
     if solve != Solve::LaneByLane {
-        let mut d = [0.0; L];
-        for l in 0..L {
-            d[l] = 1.0 / (gamma * soa.h[l]);
-        }
+        let d = simd.div([1.0; L], simd.mul([gamma; L], soa.h));
         regular = match (solve, &soa.layout) {
             (Solve::Block, Some(layout)) => soa.block.factor(layout, &soa.jac, &d),
-            _ => invert_lanes(&soa.jac, &d, &mut soa.inv),
+            _ => invert_lanes(simd, &soa.jac, &d, &mut soa.inv),
         };
     }
     for (l, slot) in lanes.iter_mut().enumerate() {
@@ -612,12 +620,14 @@ where
 
 /// W⁻¹ = (d I − J)⁻¹ of every lane whose J has the direct structure, the
 /// operations of `StructuredLu::invert_leading` lane by lane (the pivots
-/// chosen per lane, rows interchanged by selection); false in a lane with
-/// a zero pivot (W singular).
+/// chosen per lane, rows interchanged by selection, one step per pivot
+/// with constant indices, so that both matrices stay in registers); false
+/// in a lane with a zero pivot (W singular).
 // Index loops: the textbook form of the elimination, lane by lane.
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
 fn invert_lanes<const N: usize, const L: usize>(
+    s: Simd<L>,
     jac: &[[[f64; L]; N]; N],
     d: &[f64; L],
     out: &mut [[[f64; L]; N]; N],
@@ -627,97 +637,89 @@ fn invert_lanes<const N: usize, const L: usize>(
     let mut inv = [[[0.0; L]; N]; N];
     for r in 0..c {
         for k in 0..c {
-            for l in 0..L {
-                let w = -jac[r][k][l];
-                a[r][k][l] = if r == k { w + d[l] } else { w };
-            }
+            let w = s.neg(jac[r][k]);
+            a[r][k] = if r == k { s.add(w, *d) } else { w };
         }
         inv[r][r] = [1.0; L];
     }
     let mut regular = [true; L];
-    for k in 0..c {
-        pivot_lanes(k, c, &mut a, &mut inv, &mut regular);
-        let mut scale = [0.0; L];
-        for l in 0..L {
-            scale[l] = 1.0 / a[k][k][l];
-        }
-        for j in 0..c {
-            for l in 0..L {
-                a[k][j][l] *= scale[l];
-                inv[k][j][l] *= scale[l];
-            }
-        }
-        let (pa, pi) = (a[k], inv[k]);
-        for r in (0..c).filter(|&r| r != k) {
-            let m = a[r][k];
-            for j in 0..c {
-                for l in 0..L {
-                    a[r][j][l] -= m[l] * pa[j][l];
-                    inv[r][j][l] -= m[l] * pi[j][l];
-                }
-            }
-        }
-    }
-    let mut inv_d = [0.0; L];
-    for l in 0..L {
-        inv_d[l] = 1.0 / d[l];
-    }
+    gauss_jordan_lanes::<N, L, 0>(s, &mut a, &mut inv, &mut regular);
+    gauss_jordan_lanes::<N, L, 1>(s, &mut a, &mut inv, &mut regular);
+    gauss_jordan_lanes::<N, L, 2>(s, &mut a, &mut inv, &mut regular);
+    gauss_jordan_lanes::<N, L, 3>(s, &mut a, &mut inv, &mut regular);
+    gauss_jordan_lanes::<N, L, 4>(s, &mut a, &mut inv, &mut regular);
+    debug_assert!(c <= 5, "DIRECT_MAX is 5");
+    let inv_d = s.div([1.0; L], *d);
     for j in 0..c {
         let mut v = [0.0; L];
         for k in 0..c {
-            for l in 0..L {
-                v[l] += jac[c][k][l] * inv[k][j][l];
-            }
+            v = s.add(v, s.mul(jac[c][k], inv[k][j]));
         }
-        for l in 0..L {
-            inv[c][j][l] = v[l] * inv_d[l];
-        }
+        inv[c][j] = s.mul(v, inv_d);
     }
     inv[c][c] = inv_d;
     *out = inv;
     regular
 }
 
-/// Step `k` of the partial pivoting of `invert_lanes` in each lane: the
-/// first row of largest |a_rk| (r ≥ k, r < c) interchanged with row k, in
-/// `a` and `inv`; `regular` false where that pivot is zero.
+/// Pivot `K` of `invert_lanes` in each lane, the operations of
+/// `linear::gauss_jordan_step`: the first row of largest |a_rK| (r ≥ K)
+/// interchanged with row K by selection, row K scaled by its pivot's
+/// reciprocal, the other rows eliminated; `regular` false where that
+/// pivot is zero. Columns of `a` left of K are dead and not updated.
 // Index loops: the textbook form of the elimination, lane by lane.
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
-fn pivot_lanes<const N: usize, const L: usize>(
-    k: usize,
-    c: usize,
+fn gauss_jordan_lanes<const N: usize, const L: usize, const K: usize>(
+    s: Simd<L>,
     a: &mut [[[f64; L]; N]; N],
     inv: &mut [[[f64; L]; N]; N],
     regular: &mut [bool; L],
 ) {
-    let mut p = [k; L];
-    let mut best = [0.0; L];
-    for l in 0..L {
-        best[l] = a[k][k][l].abs();
+    let c = N - 1;
+    if K >= c {
+        return;
     }
-    for r in k + 1..c {
-        for l in 0..L {
-            let v = a[r][k][l].abs();
-            if v > best[l] {
-                best[l] = v;
-                p[l] = r;
-            }
-        }
+    // The pivot's row of each lane, as an f64 (exact) to select on.
+    let mut p = [K as f64; L];
+    let mut best = s.abs(a[K][K]);
+    for r in K + 1..c {
+        let v = s.abs(a[r][K]);
+        p = s.select_gt(v, best, [r as f64; L], p);
+        best = s.select_gt(v, best, v, best);
     }
     for l in 0..L {
         regular[l] &= best[l] != 0.0;
     }
-    for r in k + 1..c {
+    for r in K + 1..c {
+        let row = [r as f64; L];
+        for j in K..c {
+            let (x, y) = (a[K][j], a[r][j]);
+            a[K][j] = s.select_eq(p, row, y, x);
+            a[r][j] = s.select_eq(p, row, x, y);
+        }
         for j in 0..c {
-            for l in 0..L {
-                let swap = p[l] == r;
-                let (x, y) = (a[k][j][l], a[r][j][l]);
-                a[k][j][l] = if swap { y } else { x };
-                a[r][j][l] = if swap { x } else { y };
-                let (x, y) = (inv[k][j][l], inv[r][j][l]);
-                inv[k][j][l] = if swap { y } else { x };
-                inv[r][j][l] = if swap { x } else { y };
+            let (x, y) = (inv[K][j], inv[r][j]);
+            inv[K][j] = s.select_eq(p, row, y, x);
+            inv[r][j] = s.select_eq(p, row, x, y);
+        }
+    }
+    let scale = s.div([1.0; L], a[K][K]);
+    for j in K + 1..c {
+        a[K][j] = s.mul(a[K][j], scale);
+    }
+    for j in 0..c {
+        inv[K][j] = s.mul(inv[K][j], scale);
+    }
+    let (pa, pi) = (a[K], inv[K]);
+    for r in 0..c {
+        if r != K {
+            let m = a[r][K];
+            for j in K + 1..c {
+                a[r][j] = s.sub(a[r][j], s.mul(m, pa[j]));
+            }
+            for j in 0..c {
+                inv[r][j] = s.sub(inv[r][j], s.mul(m, pi[j]));
             }
         }
     }
@@ -748,6 +750,7 @@ where
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
 fn stage_round<const N: usize, const K: usize, T, S, const L: usize>(
+    simd: Simd<L>,
     tab: &RosenbrockTableau<K>,
     soa: &mut Soa<N, K, L>,
     lanes: &[Option<Lane<'_, N, K, T, S>>; L],
@@ -767,9 +770,7 @@ fn stage_round<const N: usize, const K: usize, T, S, const L: usize>(
                 let a = tab.a[i][j];
                 if a != 0.0 {
                     for c in 0..N {
-                        for l in 0..L {
-                            yi[c][l] += a * soa.u[j][c][l];
-                        }
+                        yi[c] = simd.add(yi[c], simd.mul([a; L], soa.u[j][c]));
                     }
                 }
             }
@@ -792,14 +793,9 @@ fn stage_round<const N: usize, const K: usize, T, S, const L: usize>(
         for j in 0..i {
             let c = tab.c[i][j];
             if c != 0.0 {
-                let mut s = [0.0; L];
-                for l in 0..L {
-                    s[l] = c * soa.inv_h[l];
-                }
+                let s = simd.mul([c; L], soa.inv_h);
                 for k in 0..N {
-                    for l in 0..L {
-                        rhs[k][l] += s[l] * soa.u[j][k][l];
-                    }
+                    rhs[k] = simd.add(rhs[k], simd.mul(s, soa.u[j][k]));
                 }
             }
         }
@@ -812,7 +808,7 @@ fn stage_round<const N: usize, const K: usize, T, S, const L: usize>(
             }
         }
         soa.u[i] = match (solve, &soa.layout) {
-            (Solve::Direct, _) => apply_inverses(&soa.inv, &rhs),
+            (Solve::Direct, _) => apply_inverses(simd, &soa.inv, &rhs),
             (Solve::Block, Some(layout)) => soa.block.solve(layout, &rhs),
             _ => {
                 let mut u = [[0.0; L]; N];
@@ -821,7 +817,7 @@ fn stage_round<const N: usize, const K: usize, T, S, const L: usize>(
             }
         };
     }
-    combine_end(tab, soa);
+    combine_end(simd, tab, soa);
 }
 
 /// W⁻¹ r lane by lane, in the order of `linear::apply_inverse`.
@@ -829,31 +825,22 @@ fn stage_round<const N: usize, const K: usize, T, S, const L: usize>(
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
 fn apply_inverses<const N: usize, const L: usize>(
+    s: Simd<L>,
     inv: &[[[f64; L]; N]; N],
     r: &[[f64; L]; N],
 ) -> [[f64; L]; N] {
     let c = N - 1;
     let mut u = [[0.0; L]; N];
     for i in 0..c {
-        let mut v = [0.0; L];
-        for l in 0..L {
-            v[l] = inv[i][0][l] * r[0][l];
-        }
+        let mut v = s.mul(inv[i][0], r[0]);
         for j in 1..c {
-            for l in 0..L {
-                v[l] += inv[i][j][l] * r[j][l];
-            }
+            v = s.add(v, s.mul(inv[i][j], r[j]));
         }
         u[i] = v;
     }
-    let mut v = [0.0; L];
-    for l in 0..L {
-        v[l] = inv[c][0][l] * r[0][l];
-    }
+    let mut v = s.mul(inv[c][0], r[0]);
     for j in 1..N {
-        for l in 0..L {
-            v[l] += inv[c][j][l] * r[j][l];
-        }
+        v = s.add(v, s.mul(inv[c][j], r[j]));
     }
     u[c] = v;
     u
@@ -888,14 +875,13 @@ fn solve_lane_by_lane<const N: usize, const K: usize, T, S, const L: usize>(
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
 fn combine_end<const N: usize, const K: usize, const L: usize>(
+    s: Simd<L>,
     tab: &RosenbrockTableau<K>,
     soa: &mut Soa<N, K, L>,
 ) {
     if stiffly_accurate(tab) {
         for k in 0..N {
-            for l in 0..L {
-                soa.y1[k][l] = soa.y_last[k][l] + soa.u[K - 1][k][l];
-            }
+            soa.y1[k] = s.add(soa.y_last[k], soa.u[K - 1][k]);
         }
     } else {
         soa.y1 = soa.y;
@@ -903,9 +889,7 @@ fn combine_end<const N: usize, const K: usize, const L: usize>(
             let m = tab.m[i];
             if m != 0.0 {
                 for k in 0..N {
-                    for l in 0..L {
-                        soa.y1[k][l] += m * soa.u[i][k][l];
-                    }
+                    soa.y1[k] = s.add(soa.y1[k], s.mul([m; L], soa.u[i][k]));
                 }
             }
         }
@@ -915,9 +899,7 @@ fn combine_end<const N: usize, const K: usize, const L: usize>(
         let e = tab.e[i];
         if e != 0.0 {
             for k in 0..N {
-                for l in 0..L {
-                    soa.err[k][l] += e * soa.u[i][k][l];
-                }
+                soa.err[k] = s.add(soa.err[k], s.mul([e; L], soa.u[i][k]));
             }
         }
     }
