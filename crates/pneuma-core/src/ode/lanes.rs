@@ -561,7 +561,7 @@ where
     if solve != Solve::LaneByLane {
         let d = simd.div([1.0; L], simd.mul([gamma; L], soa.h));
         regular = match (solve, &soa.layout) {
-            (Solve::Block, Some(layout)) => soa.block.factor(layout, &soa.jac, &d),
+            (Solve::Block, Some(layout)) => soa.block.factor(simd, layout, &soa.jac, &d),
             _ => invert_lanes(simd, &soa.jac, &d, &mut soa.inv),
         };
     }
@@ -809,7 +809,7 @@ fn stage_round<const N: usize, const K: usize, T, S, const L: usize>(
         }
         soa.u[i] = match (solve, &soa.layout) {
             (Solve::Direct, _) => apply_inverses(simd, &soa.inv, &rhs),
-            (Solve::Block, Some(layout)) => soa.block.solve(layout, &rhs),
+            (Solve::Block, Some(layout)) => soa.block.solve(simd, layout, &rhs),
             _ => {
                 let mut u = [[0.0; L]; N];
                 solve_lane_by_lane(lanes, ready, &rhs, &mut u);

@@ -9,6 +9,7 @@
 //! the scalar bits. (A selection per lane for the interchanges compiles to
 //! masked stores, which stalled the loads after them: slower.)
 
+use super::simd::Simd;
 use crate::ode::linear::Structure;
 use nalgebra::SMatrix;
 
@@ -127,15 +128,16 @@ impl<const N: usize, const L: usize> BlockLu<N, L> {
     #[inline(always)]
     pub(super) fn factor(
         &mut self,
+        s: Simd<L>,
         layout: &BlockLayout<N>,
         jac: &[[[f64; L]; N]; N],
         d: &[f64; L],
     ) -> [bool; L] {
         // The common block sizes with bounds known at compile time.
         match layout.core {
-            c if c + 2 == N => self.factor_block(layout, jac, d, N - 2),
-            c if c + 1 == N => self.factor_block(layout, jac, d, N - 1),
-            c => self.factor_block(layout, jac, d, c),
+            c if c + 2 == N => self.factor_block(s, layout, jac, d, N - 2),
+            c if c + 1 == N => self.factor_block(s, layout, jac, d, N - 1),
+            c => self.factor_block(s, layout, jac, d, c),
         }
     }
 
@@ -144,6 +146,7 @@ impl<const N: usize, const L: usize> BlockLu<N, L> {
     #[inline(always)]
     fn factor_block(
         &mut self,
+        s: Simd<L>,
         layout: &BlockLayout<N>,
         jac: &[[[f64; L]; N]; N],
         d: &[f64; L],
@@ -153,10 +156,8 @@ impl<const N: usize, const L: usize> BlockLu<N, L> {
         let lu = &mut self.lu;
         for r in 0..c {
             for k in 0..c {
-                for l in 0..L {
-                    let w = -jac[o[r]][o[k]][l];
-                    lu[r][k][l] = if r == k { w + d[l] } else { w };
-                }
+                let w = s.neg(jac[o[r]][o[k]]);
+                lu[r][k] = if r == k { s.add(w, *d) } else { w };
             }
         }
         let mut regular = [true; L];
@@ -198,25 +199,17 @@ impl<const N: usize, const L: usize> BlockLu<N, L> {
                     lu[r][j][l] = t;
                 }
             }
-            let mut inv = [0.0; L];
-            for l in 0..L {
-                inv[l] = 1.0 / lu[k][k][l];
-            }
+            let inv = s.div([1.0; L], lu[k][k]);
             self.inv_diag[k] = inv;
             let pivot_row = lu[k];
             for r in k + 1..c {
-                let mut m = [0.0; L];
-                for l in 0..L {
-                    m[l] = lu[r][k][l] * inv[l];
-                    lu[r][k][l] = m[l];
-                }
+                let m = s.mul(lu[r][k], inv);
+                lu[r][k] = m;
                 for j in k + 1..c {
-                    for l in 0..L {
-                        let v = lu[r][j][l];
-                        let e = v - m[l] * pivot_row[j][l];
-                        // The scalar code skips a zero multiplier.
-                        lu[r][j][l] = if m[l] != 0.0 { e } else { v };
-                    }
+                    let v = lu[r][j];
+                    let e = s.sub(v, s.mul(m, pivot_row[j]));
+                    // The scalar code skips a zero multiplier.
+                    lu[r][j] = s.select_eq(m, [0.0; L], v, e);
                 }
             }
         }
@@ -225,9 +218,7 @@ impl<const N: usize, const L: usize> BlockLu<N, L> {
                 self.quad_rows[q - c][k] = jac[o[q]][o[k]];
             }
         }
-        for l in 0..L {
-            self.inv_d[l] = 1.0 / d[l];
-        }
+        self.inv_d = s.div([1.0; L], *d);
         regular
     }
 
@@ -235,18 +226,29 @@ impl<const N: usize, const L: usize> BlockLu<N, L> {
     // Index loops: the textbook form of the substitutions, lane by lane.
     #[allow(clippy::needless_range_loop)]
     #[inline(always)]
-    pub(super) fn solve(&self, layout: &BlockLayout<N>, r: &[[f64; L]; N]) -> [[f64; L]; N] {
+    pub(super) fn solve(
+        &self,
+        s: Simd<L>,
+        layout: &BlockLayout<N>,
+        r: &[[f64; L]; N],
+    ) -> [[f64; L]; N] {
         match layout.core {
-            c if c + 2 == N => self.solve_block(layout, r, N - 2),
-            c if c + 1 == N => self.solve_block(layout, r, N - 1),
-            c => self.solve_block(layout, r, c),
+            c if c + 2 == N => self.solve_block(s, layout, r, N - 2),
+            c if c + 1 == N => self.solve_block(s, layout, r, N - 1),
+            c => self.solve_block(s, layout, r, c),
         }
     }
 
     // Index loops: the textbook form of the substitutions, lane by lane.
     #[allow(clippy::needless_range_loop)]
     #[inline(always)]
-    fn solve_block(&self, layout: &BlockLayout<N>, r: &[[f64; L]; N], c: usize) -> [[f64; L]; N] {
+    fn solve_block(
+        &self,
+        s: Simd<L>,
+        layout: &BlockLayout<N>,
+        r: &[[f64; L]; N],
+        c: usize,
+    ) -> [[f64; L]; N] {
         let o = &layout.order;
         let mut x = [[0.0; L]; N];
         for i in 0..N {
@@ -264,37 +266,31 @@ impl<const N: usize, const L: usize> BlockLu<N, L> {
         for k in 0..c {
             let xk = x[k];
             for i in k + 1..c {
-                for l in 0..L {
-                    let v = x[i][l];
-                    let e = v - self.lu[i][k][l] * xk[l];
-                    // The scalar block solve skips a zero x_k; the leading
-                    // one does not.
-                    x[i][l] = if layout.leading || xk[l] != 0.0 { e } else { v };
-                }
+                let v = x[i];
+                let e = s.sub(v, s.mul(self.lu[i][k], xk));
+                // The scalar block solve skips a zero x_k; the leading one
+                // does not.
+                x[i] = if layout.leading {
+                    e
+                } else {
+                    s.select_eq(xk, [0.0; L], v, e)
+                };
             }
         }
         for k in (0..c).rev() {
             let mut v = x[k];
             for j in k + 1..c {
-                for l in 0..L {
-                    v[l] -= self.lu[k][j][l] * x[j][l];
-                }
+                v = s.sub(v, s.mul(self.lu[k][j], x[j]));
             }
-            for l in 0..L {
-                x[k][l] = v[l] * self.inv_diag[k][l];
-            }
+            x[k] = s.mul(v, self.inv_diag[k]);
         }
         for q in c..N {
             let row = &self.quad_rows[q - c];
             let mut v = x[q];
             for k in 0..c {
-                for l in 0..L {
-                    v[l] += row[k][l] * x[k][l];
-                }
+                v = s.add(v, s.mul(row[k], x[k]));
             }
-            for l in 0..L {
-                x[q][l] = v[l] * self.inv_d[l];
-            }
+            x[q] = s.mul(v, self.inv_d);
         }
         let mut u = [[0.0; L]; N];
         for i in 0..N {
