@@ -80,13 +80,16 @@ pub fn simulate_many(
 
 /// Whether a sweep of designs like `p` is faster on the lanes of `isa`
 /// than run by run: only coupled runs, where [`joint_on_lanes`] says so.
-/// An uncoupled run's axes measured slower on every instruction set since
-/// the scalar step keeps the model's rates and W⁻¹ in registers (CPU time
-/// per moving design of the 6,561 grid, reuse off, `lanes_cpu`, idle VM:
-/// scalar 287 µs, AVX2 347, SSE2 388, AVX-512 434): the lanes evaluate the
-/// rates lane by lane, and the narrow stores of each lane's state and rates
-/// cannot be forwarded to the wide loads of the vector stages. Results are
-/// the same bits either way.
+/// An uncoupled run's axes integrate faster on AVX2 and AVX-512 since the
+/// lane arithmetic is one SIMD instruction per operation (CPU time per
+/// moving design of the 6,561 grid, reuse off, `lanes_cpu 4`, helper,
+/// loaded VM: scalar 250-280 µs, AVX2 224-255 (1.10-1.16x), AVX-512
+/// 244-272 (1.02-1.11x), SSE2 281-296 (0.89-0.95x); the CLI's
+/// `--no-reuse` sweep 0.95x the CPU of the scalar way), but a sweep with
+/// reuse (the default) measured 1.02-1.04x the CPU through the lanes (15
+/// pairs, 2 threads): its integrations are a few hundred distinct axes,
+/// and this function does not know whether the sweep shares them. Results
+/// are the same bits either way.
 pub fn lanes_pay_off(p: &Params, isa: Isa) -> bool {
     uncoupled_axes(p).is_none() && joint_on_lanes(isa)
 }

@@ -198,7 +198,7 @@ mod tests {
                     a[l].abs(),
                     if a[l] > b[l] { x[l] } else { y[l] },
                     if a[l] == b[l] { x[l] } else { y[l] },
-                    if a[l] == a[l] { x[l] } else { y[l] },
+                    if a[l].is_nan() { y[l] } else { x[l] },
                 ];
                 for (op, (g, w)) in got.iter().zip(want).enumerate() {
                     assert_eq!(g[l].to_bits(), w.to_bits(), "L={L} op {op} lane {l} k {k}");

@@ -14,13 +14,16 @@ use crate::params::Params;
 use nalgebra::{Const, DimMin};
 
 /// Whether coupled runs are faster on the lanes of `isa` (what
-/// [`lanes_pay_off`](super::lanes_pay_off) asks for sweeps): on AVX2 only. On the
+/// [`lanes_pay_off`](super::lanes_pay_off) asks for sweeps): on AVX2 only,
+/// the one sweeps use where the CPU has it ([`Isa::preferred`]). On the
 /// project's VM (helper, loaded, CPU time per moving design against the
 /// scalar path in the same run, `lanes_cpu`) the joint system's
-/// integration measured 1.11-1.12x faster on AVX2, 0.98-1.01x on AVX-512
-/// (8 lanes: the work arrays outgrow the registers) and 0.96-0.98x on
-/// SSE2 (with the metrics: 1.0-1.08x, 0.89-1.00x, 0.94-1.03x): there they
-/// stay off, so that coupled profiles never get slower.
+/// integration measured 1.32-1.34x faster on AVX2, 1.12-1.15x on AVX-512
+/// and 1.03-1.06x on SSE2 since the lanes' block LU is one SIMD
+/// instruction per operation (before: 1.11x, 0.98-1.01x, 0.96-0.98x; with
+/// the metrics 1.0-1.08x, 0.89-1.00x, 0.94-1.03x, not re-measured): SSE2
+/// and AVX-512 stay off until measured with the metrics, so that coupled
+/// profiles never get slower.
 pub fn joint_on_lanes(isa: Isa) -> bool {
     isa == Isa::Avx2
 }
