@@ -195,11 +195,12 @@ pub fn sweep_and<T>(
     // runs.csv's last fdatasync overlaps the analysis and `then`; the
     // sweep returns once all are done.
     let synced = writer.finish()?;
-    let done = finish_with_grid(study, outcomes, resumed_runs, grid.as_ref(), options.reuse)
-        .map(|result| {
+    let done = finish_with_grid(study, outcomes, resumed_runs, grid.as_ref(), options.reuse).map(
+        |result| {
             let then = then(&result);
             (result, then)
-        });
+        },
+    );
     synced.wait().map_err(|source| StoreError::Io {
         path: runs_path.display().to_string(),
         source,
