@@ -8,12 +8,10 @@
 
 use crate::columns::Columns;
 use crate::outcome::Outcomes;
-use crate::runner::{run_ordered_as_sweep, RunRecord, SimRecord, SweepWay};
+use crate::packing;
+use crate::runner::{run_ordered_as_sweep, RunRecord, SweepWay};
 use crate::study::Study;
 use pneuma_core::simulate::lookup_hashes;
-use pneuma_core::{FailureKind, Status};
-use serde::{Deserialize, Serialize};
-use std::borrow::Cow;
 
 /// Why a chunk could not be run or read back.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -194,84 +192,15 @@ fn shared_factors(study: &Study) -> Vec<usize> {
         .collect()
 }
 
-/// The packed form of a simulation record: every number as its bits.
-#[derive(Serialize, Deserialize)]
-struct PackedSim<'a> {
-    condition: u64,
-    metrics: Cow<'a, [Option<f64>]>,
-    counters: [u64; 3],
-    /// 0 ok, 1 not settled, 2 failed, 3 failed on the wall clock.
-    status: u8,
-    reason: Cow<'a, str>,
-}
-
-impl<'a> PackedSim<'a> {
-    fn of(sim: &'a SimRecord) -> PackedSim<'a> {
-        let (status, reason) = match &sim.status {
-            Status::Ok => (0, ""),
-            Status::NotSettled => (1, ""),
-            Status::Failed { kind, reason } => (
-                2 + u8::from(*kind == FailureKind::WallClock),
-                reason.as_str(),
-            ),
-        };
-        PackedSim {
-            condition: sim.condition as u64,
-            metrics: Cow::Borrowed(&sim.metrics),
-            counters: sim.counters,
-            status,
-            reason: Cow::Borrowed(reason),
-        }
-    }
-
-    fn into_record(self) -> Result<SimRecord, ChunkError> {
-        let kind = |kind| Status::Failed {
-            kind,
-            reason: self.reason.to_string(),
-        };
-        let status = match self.status {
-            0 => Status::Ok,
-            1 => Status::NotSettled,
-            2 => kind(FailureKind::Other),
-            3 => kind(FailureKind::WallClock),
-            s => return Err(ChunkError::BadPack(format!("status code {s}"))),
-        };
-        if self.metrics.len() != pneuma_core::METRICS.len() {
-            return Err(ChunkError::BadPack(format!(
-                "{} metrics, this build has {}",
-                self.metrics.len(),
-                pneuma_core::METRICS.len()
-            )));
-        }
-        Ok(SimRecord {
-            condition: self.condition as usize,
-            metrics: self.metrics.into_owned(),
-            counters: self.counters,
-            status,
-        })
-    }
-}
-
-/// The encoding of packed chunks: bincode with variable-length integers
-/// (run numbers, lengths, counters and codes take a byte or three, not
-/// eight; a float keeps its eight bytes, its bits): on the 6,561 grid a
-/// run packs into about 190 bytes instead of 234, which is less to send
-/// back from a worker.
-fn packing() -> impl bincode::Options {
-    bincode::DefaultOptions::new()
-}
-
 /// Runs `runs` as [`for_each_in_subset`] does and packs their records,
 /// in the order given, into bytes that [`Gather::unpack`] reads back bit
 /// for bit ([`packing`]; no number goes through text).
 pub fn run_packed(study: &Study, runs: &[usize], reuse: bool) -> Result<Vec<u8>, ChunkError> {
-    use bincode::Options;
     let mut out = Vec::new();
     let mut failed = None;
     for_each_in_subset(study, runs, reuse, |rec| {
-        let sims: Vec<PackedSim> = rec.sims.iter().map(PackedSim::of).collect();
-        if let Err(e) = packing().serialize_into(&mut out, &(rec.run as u64, sims)) {
-            failed.get_or_insert(ChunkError::BadPack(e.to_string()));
+        if let Err(e) = packing::pack_into(&rec, &mut out) {
+            failed.get_or_insert(e);
         }
     })?;
     failed.map_or(Ok(out), Err)
@@ -441,22 +370,14 @@ fn decode(study: &Study, rest: &mut &[u8]) -> Result<Option<RunRecord>, ChunkErr
     if rest.is_empty() {
         return Ok(None);
     }
-    use bincode::Options;
-    let (run, sims): (u64, Vec<PackedSim>) = packing()
-        .deserialize_from(rest)
-        .map_err(|e| ChunkError::BadPack(e.to_string()))?;
-    let sims = sims
-        .into_iter()
-        .map(PackedSim::into_record)
-        .collect::<Result<_, _>>()?;
-    let run = usize::try_from(run).unwrap_or(usize::MAX);
-    if run == 0 || run > study.run_count() {
+    let rec = packing::unpack_from(rest)?;
+    if rec.run == 0 || rec.run > study.run_count() {
         return Err(ChunkError::RunOutOfRange {
-            run,
+            run: rec.run,
             runs: study.run_count(),
         });
     }
-    Ok(Some(RunRecord { run, sims }))
+    Ok(Some(rec))
 }
 
 #[cfg(test)]
@@ -646,39 +567,6 @@ levels = [0.1, 0.2]
         // Two halves in run order would integrate every B axis twice.
         let halves: usize = all.chunks(3281).flat_map(|p| axes_of(&study, p)).sum();
         assert!(halves >= 486 + 243, "{halves}");
-    }
-
-    #[test]
-    fn every_status_packs_and_reads_back() {
-        use crate::runner::SimRecord;
-        let budget = pneuma_core::SimulationError::WallClockBudget {
-            t: 0.1,
-            limit: 1e-3,
-        };
-        let mut ok = run_all(&crate::test_studies::tiny_l4(), false)[0].sims[0].clone();
-        ok.metrics[0] = Some(-0.0);
-        let mut not_settled = ok.clone();
-        not_settled.status = Status::NotSettled;
-        let sims = [
-            ok,
-            not_settled,
-            SimRecord::failed(2, "solver failed: \"x\"".into()),
-            SimRecord {
-                status: Status::of_error(&budget),
-                ..SimRecord::failed(3, String::new())
-            },
-        ];
-        for sim in sims {
-            use bincode::Options;
-            let bytes = packing().serialize(&PackedSim::of(&sim)).unwrap();
-            let back: PackedSim = packing().deserialize(&bytes).unwrap();
-            let back = back.into_record().unwrap();
-            assert_eq!(back, sim);
-            assert_eq!(
-                back.metrics[0].map(f64::to_bits),
-                sim.metrics[0].map(f64::to_bits)
-            );
-        }
     }
 
     #[test]

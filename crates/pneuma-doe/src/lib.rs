@@ -59,6 +59,7 @@ pub mod design;
 pub mod files;
 pub mod order;
 pub mod outcome;
+mod packing;
 pub mod record_log;
 pub mod report;
 pub(crate) mod responses;

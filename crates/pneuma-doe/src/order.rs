@@ -42,8 +42,8 @@ pub fn run_keys(sims: &[Option<[u64; 2]>]) -> RunKeys {
 }
 
 /// The longest segment a grouped order may reorder: the runs of one
-/// segment can all wait in the reorder buffer (about 140 bytes each,
-/// packed, for a run of one simulation), so this bounds it near 0.15 MB.
+/// segment can all wait in the reorder buffer (about 190 bytes each,
+/// packed, for a run of one simulation), so this bounds it near 0.2 MB.
 pub const MAX_SEGMENT: usize = 1024;
 
 /// At most this many consecutive runs in one job of run order: runs that

@@ -6,6 +6,7 @@
 //! one way a job turns parameters into a [`SimRecord`].
 
 use crate::order::{self, Schedule};
+use crate::packing;
 use crate::study::{RunSpec, Study};
 use pneuma_core::config::ConfigError;
 use pneuma_core::metric_table::{metric_values, METRICS};
@@ -13,7 +14,7 @@ use pneuma_core::ode::Isa;
 use pneuma_core::simulate::{
     lanes_pay_off, lookup_hashes, simulate_many, simulate_reusing, AxisCache, DEFAULT_REUSE_BUDGET,
 };
-use pneuma_core::{simulate, FailureKind, Params, Run};
+use pneuma_core::{simulate, Params, Run};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
@@ -283,7 +284,7 @@ pub fn run_scheduled<E>(
 /// [`one_by_one_mapped`] through `cache`, one job of `schedule` at a time
 /// per thread, its runs in its order; the records reach `sink` in run
 /// order. When the schedule is not run order, the records are packed on
-/// the threads that made them ([`PackedRecord`]: a third of a record's
+/// the threads that made them ([`packing`]: a third of a record's
 /// bytes, whether it waits for its turn or for the sink's thread, which a
 /// loaded machine can leave behind), and turned by `map` on the sink's
 /// thread in their turn; a schedule reorders within stretches of at most
@@ -318,20 +319,19 @@ fn scheduled_mapped<T: Send, E>(
         );
     }
     // Records made before their turn, by position in `todo`.
-    let mut waiting: BTreeMap<u32, PackedRecord> = BTreeMap::new();
+    let mut waiting: BTreeMap<u32, Box<[u8]>> = BTreeMap::new();
     let mut next = 0;
     run_indexed_within(
         jobs,
         window,
         |j| {
             let job = schedule.job(j).iter();
-            job.map(|&k| (k, PackedRecord::of(&record(k))))
-                .collect::<Vec<_>>()
+            job.map(|&k| (k, packed(&record(k)))).collect::<Vec<_>>()
         },
         |_, packed| {
             waiting.extend(packed);
-            while let Some(packed) = waiting.remove(&next) {
-                sink(map(packed.unpack()))?;
+            while let Some(bytes) = waiting.remove(&next) {
+                sink(map(unpacked(&bytes)))?;
                 next += 1;
             }
             Ok(())
@@ -339,114 +339,17 @@ fn scheduled_mapped<T: Send, E>(
     )
 }
 
-/// A record packed while it waits for its turn, as words that give the
-/// same bits back, and the reasons of failed simulations apart: the
-/// number of simulations, then per simulation its condition, status and whether its counters are small;
-/// a 2-bit code a metric (none, a value that follows, 0.0 or 1.0: the
-/// flags, and most `moved` values, take no word); the values; and the
-/// counters, in one word when each is under 2^21. About 140 bytes in one
-/// allocation for a run of one simulation, against about 500 in a
-/// [`RunRecord`]'s three; the 3^8 grid keeps up to a block of 729 waiting.
-struct PackedRecord {
-    run: usize,
-    words: Box<[u64]>,
-    reasons: Box<[String]>,
+/// `rec` packed to wait for its turn.
+fn packed(rec: &RunRecord) -> Box<[u8]> {
+    let mut bytes = Vec::new();
+    // Into memory, with no size limit and every length known: cannot fail.
+    packing::pack_into(rec, &mut bytes).expect("a record packs into memory");
+    bytes.into_boxed_slice()
 }
 
-const _: () = assert!(METRICS.len() <= 32, "a metric's 2-bit code in one word");
-
-/// Bits of each counter in a word of three small ones.
-const SMALL_COUNTER: u32 = 21;
-
-/// A metric's code in a [`PackedRecord`]: 1 when its value needs a word.
-fn metric_code(v: Option<f64>) -> u64 {
-    match v.map(f64::to_bits) {
-        None => 0,
-        Some(0) => 2,
-        Some(b) if b == 1f64.to_bits() => 3,
-        Some(_) => 1,
-    }
-}
-
-impl PackedRecord {
-    fn of(rec: &RunRecord) -> PackedRecord {
-        let mut words = Vec::with_capacity(1 + rec.sims.len() * (METRICS.len() + 5));
-        let mut reasons = Vec::new();
-        words.push(rec.sims.len() as u64);
-        for sim in &rec.sims {
-            debug_assert_eq!(sim.metrics.len(), METRICS.len());
-            let status = match &sim.status {
-                Status::Ok => 0,
-                Status::NotSettled => 1,
-                Status::Failed { kind, reason } => {
-                    reasons.push(reason.clone());
-                    2 + u64::from(*kind == FailureKind::WallClock)
-                }
-            };
-            let small = sim.counters.iter().all(|&c| c >> SMALL_COUNTER == 0);
-            let codes = (sim.metrics.iter().enumerate())
-                .fold(0, |m, (i, &v)| m | metric_code(v) << (2 * i));
-            words.push((sim.condition as u64) << 3 | u64::from(small) << 2 | status);
-            words.push(codes);
-            let values = sim.metrics.iter().filter(|&&v| metric_code(v) == 1);
-            words.extend(values.flatten().map(|v| v.to_bits()));
-            match (small, sim.counters) {
-                (true, [a, b, c]) => words.push(a | b << SMALL_COUNTER | c << (2 * SMALL_COUNTER)),
-                (false, counters) => words.extend(counters),
-            }
-        }
-        PackedRecord {
-            run: rec.run,
-            words: words.into_boxed_slice(),
-            reasons: reasons.into_boxed_slice(),
-        }
-    }
-
-    fn unpack(self) -> RunRecord {
-        let mut words = self.words.iter().copied();
-        let mut next = || words.next().unwrap_or(0);
-        let mut reasons = self.reasons.into_vec().into_iter();
-        let mut sims = Vec::new();
-        for _ in 0..next() {
-            let head = next();
-            let codes = next();
-            let metrics = (0..METRICS.len())
-                .map(|i| match codes >> (2 * i) & 3 {
-                    0 => None,
-                    1 => Some(f64::from_bits(next())),
-                    2 => Some(0.0),
-                    _ => Some(1.0),
-                })
-                .collect::<Vec<_>>();
-            let counters = if head >> 2 & 1 == 1 {
-                let w = next();
-                let mask = (1 << SMALL_COUNTER) - 1;
-                [0, 1, 2].map(|k| w >> (k * SMALL_COUNTER) & mask)
-            } else {
-                std::array::from_fn(|_| next())
-            };
-            let mut failed = |kind| Status::Failed {
-                kind,
-                reason: reasons.next().unwrap_or_default(),
-            };
-            let status = match head & 3 {
-                0 => Status::Ok,
-                1 => Status::NotSettled,
-                2 => failed(FailureKind::Other),
-                _ => failed(FailureKind::WallClock),
-            };
-            sims.push(SimRecord {
-                condition: (head >> 3) as usize,
-                metrics,
-                counters,
-                status,
-            });
-        }
-        RunRecord {
-            run: self.run,
-            sims,
-        }
-    }
+/// The record [`packed`] made.
+fn unpacked(bytes: &[u8]) -> RunRecord {
+    packing::unpack_from(&mut &bytes[..]).expect("a record packed by this process reads back")
 }
 
 /// The record of run `run` simulated on its own ([`run_one_with`]), or a
@@ -871,7 +774,7 @@ levels = [151325.0, 201325.0, 251325.0]
         odd.sims.push(SimRecord::with_failure(
             7,
             Status::Failed {
-                kind: FailureKind::WallClock,
+                kind: pneuma_core::FailureKind::WallClock,
                 reason: "out of time".into(),
             },
         ));
@@ -896,7 +799,7 @@ levels = [151325.0, 201325.0, 251325.0]
                 )
         };
         for rec in &recs {
-            assert_eq!(bits(&PackedRecord::of(rec).unpack()), bits(rec));
+            assert_eq!(bits(&unpacked(&packed(rec))), bits(rec));
         }
         // The unknown run 10's failure keeps its reason.
         assert!(matches!(&recs[2].sims[0].status, Status::Failed { .. }));
