@@ -26,15 +26,11 @@ client's plan, each chunk's start, wall and CPU time on its
 worker, the bytes that come back, the gather and the client's finish;
 beside them the local sweep's wall and CPU time (every thread).
 
-``--direct-to-workers`` makes the client with ``direct_to_workers=True``
-(the default chunks then go to the workers and back on the client's own
-connections, not through the scheduler).
-
 ``--vs-tasks`` also times the default chunks sent as tasks and gathered
 (``run_tasks``, the way before ``run_direct``) in the same loop;
 ``--tasks`` makes ``--parts`` time that way.
 
-    python benches/dask_sweep.py [studies/grid-6561.toml] [--repeats 5] [--chunk-size N] [--no-reuse] [--parts [--tasks]] [--vs-tasks] [--direct-to-workers]
+    python benches/dask_sweep.py [studies/grid-6561.toml] [--repeats 5] [--chunk-size N] [--no-reuse] [--parts [--tasks]] [--vs-tasks]
 """
 
 import argparse
@@ -124,9 +120,6 @@ def main():
     ap.add_argument("--chunk-size", type=int, default=None)
     ap.add_argument("--no-reuse", action="store_true")
     ap.add_argument("--parts", action="store_true")
-    ap.add_argument("--direct-to-workers", action="store_true",
-                    help="a Client(direct_to_workers=True): the default chunks go to the "
-                         "workers and back without the scheduler in between")
     ap.add_argument("--tasks", action="store_true",
                     help="--parts times the default chunks as tasks (run_tasks)")
     ap.add_argument("--vs-tasks", action="store_true",
@@ -138,7 +131,7 @@ def main():
     study = pneuma.Study.from_toml(args.study)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster, \
-            Client(cluster, direct_to_workers=args.direct_to_workers) as client:
+            Client(cluster) as client:
         client.run(lambda: __import__("pneuma") and None)  # warm imports
         pneuma.distributed.sweep(study, client, args.chunk_size, threads_per_task=1, reuse=reuse)
         local_t, dask_t, tasks_t = [], [], []
@@ -163,7 +156,7 @@ def main():
     chunk = args.chunk_size or "default"
     print(f"study {os.path.relpath(args.study, ROOT)}, {len(a)} runs, chunk size {chunk}, "
           f"reuse {'on' if reuse else 'off'}, {args.repeats} repeats, "
-          f"direct to workers {'on' if args.direct_to_workers else 'off'}, load average {load:.2f}")
+          f"load average {load:.2f}")
     print(f"local 2 threads: median {lm:.3f} s (min {min(local_t):.3f}, max {max(local_t):.3f})")
     print(f"dask 2 workers:  median {dm:.3f} s (min {min(dask_t):.3f}, max {max(dask_t):.3f})")
     print(f"dask / local = {dm / lm:.3f} (median of paired ratios {paired:.3f}); "

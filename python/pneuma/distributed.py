@@ -14,9 +14,7 @@ beside it), so the result equals ``pneuma.sweep(study)`` on one machine.
 
 The default chunks (one per worker thread: the scheduler has nothing to
 balance) are not tasks: each worker is sent its own in a ``client.run``
-and they come back in its reply (``run_direct``; straight between client
-and worker, without the scheduler, when the client was made with
-``direct_to_workers=True``). A task and its gather cost about 10 ms of
+and they come back in its reply (``run_direct``). A task and its gather cost about 10 ms of
 messages more (submit, task-finished, key-in-memory, gather through the
 scheduler). Each chunk still runs on a thread of its worker's task
 executor, and a chunk whose worker fails or left is run again as a task.
@@ -231,17 +229,12 @@ def run_direct(
 
 async def _ask_each(client: Any, mine: dict, how: Tuple[Any, ...]) -> dict:
     """Each worker's reply to ``_run_here`` of its own parts (``mine``:
-    its parts by worker, each worker sent only its own), asked at once, on
-    the client's event loop: its results, or the exception. A client made
-    with ``direct_to_workers=True`` (dask's setting for gathering straight
-    from the workers, which it then can reach) asks each worker on its own
-    connections; otherwise the scheduler passes the question on (a
-    ``client.run``: one more hop each way, the results through it, and a
-    new connection to the worker each time).
-    """
+    its parts by worker, each worker sent only its own), asked at once
+    through ``client.run`` on the client's event loop: its results, or the
+    exception."""
     chunk, args, threads, reuse = how
 
-    async def via_scheduler(worker: str, parts: List[List[int]]) -> Any:
+    async def ask(worker: str, parts: List[List[int]]) -> Any:
         replies = await client.run(
             _run_here,
             *(chunk, args, parts, threads, reuse),
@@ -251,22 +244,6 @@ async def _ask_each(client: Any, mine: dict, how: Tuple[Any, ...]) -> dict:
         )
         return replies.get(worker)
 
-    async def straight(worker: str, parts: List[List[int]]) -> Any:
-        from distributed.protocol.pickle import dumps
-
-        try:
-            # What client.run has the scheduler send each worker.
-            reply = await client.rpc(worker).run(
-                function=dumps(_run_here),
-                args=dumps((chunk, args, parts, threads, reuse)),
-                kwargs=dumps({}),
-                wait=True,
-            )
-        except Exception as e:  # a worker gone, a connection lost
-            return e
-        return reply.get("result") if reply.get("status") == "OK" else None
-
-    ask = straight if client.direct_to_workers else via_scheduler
     return dict(zip(mine, await asyncio.gather(*(ask(w, p) for w, p in mine.items()))))
 
 

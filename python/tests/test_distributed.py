@@ -170,7 +170,7 @@ def test_direct_chunks_through_the_scheduler(root, dask_client, monkeypatch):
     )
 
 
-def test_direct_chunks_straight_to_the_workers(root, dask_client, monkeypatch):
+def test_direct_chunks_from_a_direct_to_workers_client(root, dask_client, monkeypatch):
     with distributed.Client(dask_client.scheduler.address, direct_to_workers=True) as client:
         direct_chunks_come_back_in_order_and_a_lost_worker_s_run_as_tasks(
             root, client, monkeypatch

@@ -231,7 +231,7 @@ mod tests {
             .collect()
     }
 
-    /// Every run once, a segment's runs within it, one key's runs together.
+    /// Every run once in the order, and the jobs cover the order exactly.
     fn check_permutation(s: &Schedule, n: usize) {
         let mut seen = s.order.clone();
         seen.sort_unstable();
