@@ -309,11 +309,11 @@ fn scheduled_mapped<T: Send, E>(
             jobs,
             window,
             |j| {
-                schedule
-                    .job(j)
-                    .iter()
-                    .map(|&k| map(record(k)))
-                    .collect::<Vec<T>>()
+                let mut mapped: Vec<T> = in_turn(schedule, j).map(|k| map(record(k))).collect();
+                if backwards(j) {
+                    mapped.reverse();
+                }
+                mapped
             },
             |_, mapped| mapped.into_iter().try_for_each(&mut sink),
         );
@@ -325,8 +325,8 @@ fn scheduled_mapped<T: Send, E>(
         jobs,
         window,
         |j| {
-            let job = schedule.job(j).iter();
-            job.map(|&k| (k, packed(&record(k)))).collect::<Vec<_>>()
+            let job = in_turn(schedule, j);
+            job.map(|k| (k, packed(&record(k)))).collect::<Vec<_>>()
         },
         |_, packed| {
             waiting.extend(packed);
@@ -337,6 +337,32 @@ fn scheduled_mapped<T: Send, E>(
             Ok(())
         },
     )
+}
+
+/// Whether job `j` runs from its last run back: the odd ones.
+fn backwards(j: usize) -> bool {
+    j % 2 == 1
+}
+
+/// The runs of job `j` of `schedule` in the order its thread runs them:
+/// an odd job from its last run back. Jobs start in turn, so the two that
+/// two threads run at once are mostly neighbours: when both need axes not
+/// integrated yet, in the same order (on the 729-run grid every job needs
+/// the same 27 B axes, the first two jobs integrate them), one thread
+/// takes them from each end and the two meet once, where in the same
+/// direction each would integrate most of them (13-17 extra axis runs of
+/// 54 on 2 threads). The records do not depend on the order.
+fn in_turn(schedule: &Schedule, j: usize) -> impl Iterator<Item = u32> + '_ {
+    let runs = schedule.job(j).iter().copied();
+    let (forth, back) = if backwards(j) {
+        (None, Some(runs.rev()))
+    } else {
+        (Some(runs), None)
+    };
+    forth
+        .into_iter()
+        .flatten()
+        .chain(back.into_iter().flatten())
 }
 
 /// `rec` packed to wait for its turn.
@@ -751,6 +777,61 @@ levels = [151325.0, 201325.0, 251325.0]
             });
             assert_eq!((stopped, seen), (Err("disk full"), 30));
         }
+    }
+
+    #[test]
+    fn each_distinct_axis_is_integrated_once_and_neighbour_jobs_meet_once() {
+        let study = Study::from_toml(INTERLEAVED, std::path::Path::new(".")).unwrap();
+        let all = 1..study.run_count() + 1;
+        let spec_of = |r| study.run_spec(r);
+        let keys: Vec<[u64; 2]> = all
+            .clone()
+            .map(|r| lookup_hashes(&study.params(&spec_of(r).unwrap(), 0).unwrap()).unwrap())
+            .collect();
+        let distinct: std::collections::HashSet<u64> = keys.iter().flatten().copied().collect();
+        // One thread: each distinct axis once.
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let (cache, schedule) =
+            scheduled_cache(&study, all.clone(), &spec_of, DEFAULT_REUSE_BUDGET);
+        pool.install(|| {
+            run_scheduled(
+                &study,
+                all,
+                &schedule,
+                spec_of,
+                &cache,
+                |_| Ok::<(), ()>(()),
+            )
+        })
+        .unwrap();
+        assert_eq!(cache.counts().1, distinct.len() as u64);
+        // Two threads that start jobs 0 and 1 together and run one run
+        // each in turn integrate an axis twice only where they meet; in
+        // the same direction, every axis new to both.
+        let twice = |turn: &dyn Fn(usize) -> Vec<u32>| {
+            let (a, b) = (turn(0), turn(1));
+            let mut done = std::collections::HashSet::new();
+            let mut twice = 0;
+            for t in 0..a.len().max(b.len()) {
+                let new = |k: Option<&u32>| -> Vec<u64> {
+                    k.map_or(vec![], |&k| keys[k as usize].to_vec())
+                        .into_iter()
+                        .filter(|h| !done.contains(h))
+                        .collect()
+                };
+                let (na, nb) = (new(a.get(t)), new(b.get(t)));
+                twice += na.iter().filter(|h| nb.contains(h)).count();
+                done.extend(na.into_iter().chain(nb));
+            }
+            twice
+        };
+        let same_way = twice(&|j| schedule.job(j).to_vec());
+        let in_turns = twice(&|j| in_turn(&schedule, j).collect());
+        assert!(same_way >= 3, "{same_way} axes twice in the same direction");
+        assert!(in_turns <= 1, "{in_turns} axes twice in turns");
     }
 
     #[test]
