@@ -44,10 +44,22 @@ pub fn setup(requested: Option<usize>) -> Result<(), Failure> {
     };
     // The calling thread is one of the n: the sweep's deliveries, the
     // study's checks and the analysis run on it beside n - 1 workers, so
-    // no (n+1)-th thread idles and spins for a core the work needs.
-    rayon::ThreadPoolBuilder::new()
+    // no (n+1)-th thread idles and spins for a core the work needs. Built
+    // as a pool of its own, not the global one, because `build_global`
+    // waits until every worker has started (0.9 ms for one more thread,
+    // idle; several under load): this thread reads the study meanwhile,
+    // and each worker joins in when it is up. Every rayon call of this
+    // thread goes to its own pool; the pool lives as long as the process.
+    let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(n)
         .use_current_thread()
-        .build_global()
-        .map_err(|e| Failure::Run(anyhow!("setting up {n} threads: {e}")))
+        .build()
+        .map_err(|e| Failure::Run(anyhow!("setting up {n} threads: {e}")))?;
+    if POOL.set(pool).is_err() {
+        return Err(Failure::Run(anyhow!("the worker pool was set up twice")));
+    }
+    Ok(())
 }
+
+/// The pool of [`setup`], kept so that its workers live.
+static POOL: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();
