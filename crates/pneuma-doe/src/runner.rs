@@ -191,7 +191,11 @@ pub fn scheduled_cache(
     spec_of: &(impl Fn(usize) -> Option<RunSpec> + Sync),
     budget: u64,
 ) -> (AxisCache, Schedule) {
-    let hashes = axis_hashes(study, todo, spec_of);
+    schedule_by(study, axis_hashes(study, todo, spec_of), budget)
+}
+
+/// [`scheduled_cache`] from the runs' look-up `hashes` ([`axis_hashes`]).
+fn schedule_by(study: &Study, hashes: Vec<Option<[u64; 2]>>, budget: u64) -> (AxisCache, Schedule) {
     let per_run = study.noise_conditions.len().max(1);
     let sims = |k: u32| &hashes[k as usize * per_run..(k as usize + 1) * per_run];
     let keys: Vec<_> = hashes.chunks(per_run).map(order::run_keys).collect();
@@ -247,6 +251,37 @@ pub fn run_ordered_as_sweep_mapped<T: Send, E>(
     map: impl Fn(RunRecord) -> T + Sync,
     sink: impl FnMut(T) -> Result<(), E>,
 ) -> Result<(), E> {
+    as_sweep_mapped(study, todo, spec_of, None, way, map, sink)
+}
+
+/// [`run_ordered_as_sweep_mapped`] of the study's own runs
+/// ([`Study::run_spec`]): with reuse, planned by the axis look-up hashes
+/// that reading the study made ([`Study::from_file`]) when it made them,
+/// so that its runs' parameters are not made once more for the plan.
+pub fn run_study_as_sweep_mapped<T: Send, E>(
+    study: &Study,
+    todo: std::ops::Range<usize>,
+    way: SweepWay,
+    map: impl Fn(RunRecord) -> T + Sync,
+    sink: impl FnMut(T) -> Result<(), E>,
+) -> Result<(), E> {
+    // Taken either way: a sweep without reuse holds them no longer.
+    let hashes = study.take_axis_keys(todo.clone()).filter(|_| way.reuse);
+    let spec_of = |r| study.run_spec(r);
+    as_sweep_mapped(study, todo, spec_of, hashes, way, map, sink)
+}
+
+/// [`run_ordered_as_sweep_mapped`], planned by `hashes` (the runs'
+/// [`axis_hashes`]) when given.
+fn as_sweep_mapped<T: Send, E>(
+    study: &Study,
+    todo: std::ops::Range<usize>,
+    spec_of: impl Fn(usize) -> Option<RunSpec> + Sync,
+    hashes: Option<Vec<Option<[u64; 2]>>>,
+    way: SweepWay,
+    map: impl Fn(RunRecord) -> T + Sync,
+    sink: impl FnMut(T) -> Result<(), E>,
+) -> Result<(), E> {
     let isa = Isa::preferred();
     let pays_off = || {
         let spec = spec_of(todo.start)?;
@@ -262,7 +297,8 @@ pub fn run_ordered_as_sweep_mapped<T: Send, E>(
     if !way.reuse {
         return one_by_one_mapped(study, todo, spec_of, None, map, sink);
     }
-    let (cache, schedule) = scheduled_cache(study, todo.clone(), &spec_of, DEFAULT_REUSE_BUDGET);
+    let hashes = hashes.unwrap_or_else(|| axis_hashes(study, todo.clone(), &spec_of));
+    let (cache, schedule) = schedule_by(study, hashes, DEFAULT_REUSE_BUDGET);
     scheduled_mapped(study, todo, &schedule, spec_of, &cache, map, sink)
 }
 

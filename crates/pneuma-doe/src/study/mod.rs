@@ -6,6 +6,7 @@
 //! is simulated at every noise condition) and a `[response]`. Validation
 //! happens once, here; errors name the key and the reason.
 
+mod axis_keys;
 mod build;
 mod file;
 mod validate;
@@ -73,6 +74,9 @@ pub struct Study {
     design_crc: Option<u32>,
     /// Base parameters: defaults + `[base]` + study overrides.
     base: Base,
+    /// The runs' axis look-up hashes, when its reading made them, until a
+    /// sweep takes them.
+    axis_keys: axis_keys::AxisKeys,
 }
 
 pub(super) fn bad(
@@ -176,6 +180,7 @@ impl Study {
             layout,
             metrics,
             base,
+            axis_keys: Default::default(),
         };
         // Every run's parameters must be valid before anything is simulated.
         let invalid = |r: usize| {
@@ -188,12 +193,50 @@ impl Study {
         let all = 1..=study.run_count();
         let first_invalid = match runs {
             Runs::OneByOne => all.into_iter().find_map(invalid),
-            Runs::InParallel => all.into_par_iter().find_map_first(invalid),
+            Runs::InParallel => match study.checked_axis_keys() {
+                Some(keys) => {
+                    let mut study = study;
+                    study.axis_keys = axis_keys::AxisKeys::new(keys);
+                    return Ok(study);
+                }
+                None => all.into_par_iter().find_map_first(invalid),
+            },
         };
         match first_invalid {
             Some(e) => Err(e),
             None => Ok(study),
         }
+    }
+
+    /// The axis look-up hashes of every simulation (in parallel, on the
+    /// current pool), each one's parameters made, and so validated, on the
+    /// way; None when a run's parameters are invalid.
+    fn checked_axis_keys(&self) -> Option<Vec<Option<[u64; 2]>>> {
+        let per_run = self.noise_conditions.len().max(1);
+        // Outer None: invalid parameters.
+        let hash = |i: usize| -> Option<Option<[u64; 2]>> {
+            let Some(spec) = self.run_spec(1 + i / per_run) else {
+                return Some(None);
+            };
+            let p = self.params(&spec, i % per_run).ok()?;
+            Some(pneuma_core::simulate::lookup_hashes(&p))
+        };
+        let all: Vec<Option<Option<[u64; 2]>>> = (0..self.run_count() * per_run)
+            .into_par_iter()
+            .map(hash)
+            .collect();
+        all.into_iter().collect()
+    }
+
+    /// The axis look-up hashes of the simulations of runs `todo`, as
+    /// [`crate::runner::scheduled_cache`] makes them, when reading the
+    /// study made them (taken: a second call gives None).
+    pub(crate) fn take_axis_keys(
+        &self,
+        todo: std::ops::Range<usize>,
+    ) -> Option<Vec<Option<[u64; 2]>>> {
+        self.axis_keys
+            .take(todo, self.noise_conditions.len().max(1))
     }
 
     /// The csv design's file (None for other designs).

@@ -10,7 +10,7 @@ mod result;
 use crate::analysis::{AnalysisError, SnType};
 use crate::design;
 use crate::outcome::{Outcomes, SimOutcome};
-use crate::runner::{run_ordered_as_sweep_mapped, RunRecord, SweepWay};
+use crate::runner::{run_study_as_sweep_mapped, RunRecord, SweepWay};
 use crate::store::{self, RunWriter, StoreError};
 use crate::study::Study;
 use crate::taguchi::{analyze_with, Analysis, AnalyzeOptions};
@@ -170,7 +170,6 @@ pub fn sweep_and<T>(
     let mut finished = resumed_runs;
     progress(finished, total);
     let todo = resumed_runs + 1..total + 1;
-    let spec_of = |r| study.run_spec(r);
     // Each run's rows are made on the thread that simulated it.
     let text = |rec: RunRecord| {
         let rows = store::run_text(study, &rec);
@@ -191,7 +190,7 @@ pub fn sweep_and<T>(
         reuse: options.reuse,
         lanes: options.lanes,
     };
-    run_ordered_as_sweep_mapped(study, todo, spec_of, way, text, sink)?;
+    run_study_as_sweep_mapped(study, todo, way, text, sink)?;
     // runs.csv's last fdatasync overlaps the analysis and `then`; the
     // sweep returns once all are done.
     let synced = writer.finish()?;
