@@ -15,6 +15,7 @@ use pneuma_core::simulate::{
     lanes_pay_off, lookup_hashes, simulate_many, simulate_reusing, AxisCache, DEFAULT_REUSE_BUDGET,
 };
 use pneuma_core::{simulate, Params, Run};
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
@@ -169,7 +170,6 @@ fn axis_hashes(
     todo: std::ops::Range<usize>,
     spec_of: &(impl Fn(usize) -> Option<RunSpec> + Sync),
 ) -> Vec<Option<[u64; 2]>> {
-    use rayon::prelude::*;
     let conditions = study.noise_conditions.len().max(1);
     (0..todo.len() * conditions)
         .into_par_iter()
@@ -322,8 +322,9 @@ pub fn run_scheduled<E>(
 /// order. When the schedule is not run order, the records are packed on
 /// the threads that made them ([`packing`]: a third of a record's
 /// bytes, whether it waits for its turn or for the sink's thread, which a
-/// loaded machine can leave behind), and turned by `map` on the sink's
-/// thread in their turn; a schedule reorders within stretches of at most
+/// loaded machine can leave behind), and turned by `map` in their turn,
+/// [`DELIVERY_BATCH`] at a time, on the sink's thread and any other that
+/// is free to help; a schedule reorders within stretches of at most
 /// [`order::MAX_SEGMENT`] runs, which bounds the records waiting.
 fn scheduled_mapped<T: Send, E>(
     study: &Study,
@@ -366,14 +367,32 @@ fn scheduled_mapped<T: Send, E>(
         },
         |_, packed| {
             waiting.extend(packed);
-            while let Some(bytes) = waiting.remove(&next) {
-                sink(map(unpacked(&bytes)))?;
-                next += 1;
+            loop {
+                let ready: Vec<Box<[u8]>> = std::iter::from_fn(|| {
+                    let bytes = waiting.remove(&next)?;
+                    next += 1;
+                    Some(bytes)
+                })
+                .take(DELIVERY_BATCH)
+                .collect();
+                if ready.is_empty() {
+                    return Ok(());
+                }
+                let mapped: Vec<T> = ready.par_iter().map(|b| map(unpacked(b))).collect();
+                mapped.into_iter().try_for_each(&mut sink)?;
             }
-            Ok(())
         },
     )
 }
+
+/// Records of a reordered sweep turned by `map` together when they come
+/// in turn: a thread that has no job to take (the window is full, or none
+/// is left) takes part of them. At the end of a sweep, or when the sink's
+/// thread was in a long job of its own, a whole window of records can be
+/// waiting for it (270 runs on the 729-run grid, some 5 µs each to unpack
+/// and format: 1.2-3.5 ms after the last job, under load), which it then
+/// no longer turns alone. 32 of them are about 32 kB, formatted.
+const DELIVERY_BATCH: usize = 32;
 
 /// Whether job `j` runs from its last run back: the odd ones.
 fn backwards(j: usize) -> bool {
