@@ -289,6 +289,8 @@ fn as_sweep_mapped<T: Send, E>(
         Some(lanes_pay_off(&p, isa))
     };
     if way.lanes && pays_off() == Some(true) {
+        // Planned in run order: the hashes are not held through the sweep.
+        drop(hashes);
         let cache = way
             .reuse
             .then(|| planned_cache(study, todo.clone(), &spec_of, DEFAULT_REUSE_BUDGET));
