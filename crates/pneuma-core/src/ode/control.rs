@@ -128,6 +128,27 @@ pub enum ControllerKind {
     },
 }
 
+/// The state the predictive controller's proposal after an accepted step
+/// depends on: [`StepController::accept`] is, for each lane, h / fac with
+///
+/// ```text
+/// fac = clamp(err^exponent / SAFETY)
+/// fac = max(fac, clamp((h_prev / h) (err² / err_prev)^exponent / SAFETY))  if accepted
+/// h_new = min(h / fac, h)                                                    if last_rejected
+/// ```
+///
+/// (clamp to [1/MAX_FACTOR, 1/MIN_FACTOR], the powers of 1/4 and 1/2 as
+/// square roots), which the lanes compute for all lanes at once.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct PredictiveState {
+    pub(crate) exponent: f64,
+    pub(crate) h_prev: f64,
+    pub(crate) err_prev: f64,
+    /// A step was accepted before.
+    pub(crate) accepted: bool,
+    pub(crate) last_rejected: bool,
+}
+
 /// Step-size controller state for one integration.
 #[derive(Clone, Copy, Debug)]
 pub struct StepController {
@@ -167,7 +188,16 @@ impl StepController {
     /// The step of size `h` with error norm `err` ≤ 1 was accepted: the
     /// proposed next step size.
     pub fn accept(&mut self, h: f64, err: f64) -> f64 {
-        let mut h_new = match self.kind {
+        let h_new = self.proposal(h, err);
+        self.note_accept(h, err);
+        h_new
+    }
+
+    /// The next step size [`StepController::accept`] proposes, from the
+    /// state before the step.
+    #[inline]
+    fn proposal(&self, h: f64, err: f64) -> f64 {
+        let h_new = match self.kind {
             ControllerKind::Predictive => {
                 let mut fac = Self::clamp(pow_exponent(err, self.exponent) / SAFETY);
                 if self.accepted > 0 {
@@ -176,24 +206,50 @@ impl StepController {
                         / SAFETY;
                     fac = fac.max(Self::clamp(gus));
                 }
-                self.err_prev = err.max(ERR_FLOOR_PREDICTIVE);
                 h / fac
             }
             ControllerKind::Pi { beta } => {
                 let e1 = self.exponent - 0.75 * beta;
                 let fac = err.powf(e1) / self.err_prev.powf(beta) / SAFETY;
-                self.err_prev = err.max(ERR_FLOOR_PI);
                 h / Self::clamp(fac)
             }
         };
         if self.last_rejected {
             // Right after a rejection, do not grow again immediately.
-            h_new = h_new.min(h);
+            h_new.min(h)
+        } else {
+            h_new
         }
+    }
+
+    /// The state change of [`StepController::accept`] (its proposal made
+    /// elsewhere: the lanes make the predictive one for all lanes at once,
+    /// from [`StepController::predictive_state`]).
+    #[inline]
+    pub(crate) fn note_accept(&mut self, h: f64, err: f64) {
+        self.err_prev = err.max(match self.kind {
+            ControllerKind::Predictive => ERR_FLOOR_PREDICTIVE,
+            ControllerKind::Pi { .. } => ERR_FLOOR_PI,
+        });
         self.h_prev = h;
         self.accepted += 1;
         self.last_rejected = false;
-        h_new
+    }
+
+    /// What the predictive controller's proposal reads of its state
+    /// (None for a PI controller).
+    #[inline]
+    pub(crate) fn predictive_state(&self) -> Option<PredictiveState> {
+        match self.kind {
+            ControllerKind::Predictive => Some(PredictiveState {
+                exponent: self.exponent,
+                h_prev: self.h_prev,
+                err_prev: self.err_prev,
+                accepted: self.accepted > 0,
+                last_rejected: self.last_rejected,
+            }),
+            ControllerKind::Pi { .. } => None,
+        }
     }
 
     /// The step of size `h` with error norm `err` > 1 was rejected: the step

@@ -6,14 +6,17 @@
 //! same functions decide); a lane whose problem ends takes the next problem
 //! of the list. What runs across the lanes at once is the arithmetic of the
 //! stages (the stage points, the right-hand sides' combinations, the
-//! products with W⁻¹, y1 and the error estimate), in structure-of-arrays
-//! form: operations on `[f64; L]`, one AVX-512, AVX or SSE2 instruction
-//! each ([`simd`]), the instruction set chosen at run time ([`Isa`]). W is inverted across
-//! the lanes when it is small (an axis), or factorised across them when
-//! every lane's J is one coupled block and quadratures (the joint model:
-//! [`block`]); any other W is factorised lane by lane. The right-hand side,
-//! the Jacobian and the interpolant are the scalar functions, called lane
-//! by lane.
+//! products with W⁻¹, y1 and the error estimate) and of the step end (the
+//! error norms, the controllers' proposals, the interpolants' coefficients:
+//! [`step_end`]), in structure-of-arrays form: operations on `[f64; L]`,
+//! one AVX-512, AVX or SSE2 instruction each ([`simd`]), the instruction
+//! set chosen at run time ([`Isa`]). W is inverted across the lanes when it
+//! is small (an axis), or factorised across them when every lane's J is
+//! one coupled block and quadratures (the joint model: [`block`]); any
+//! other W is factorised lane by lane. The right-hand side and the
+//! Jacobian are the scalar functions, called lane by lane; so are the
+//! decisions (accept, reject, fail, finish) and the accepted steps'
+//! records.
 //!
 //! Every lane performs the very operations of the scalar step, in the same
 //! order (the scalar code is written component by component for this: see
@@ -25,11 +28,14 @@ use nalgebra::{Const, DimMin, SVector};
 
 mod block;
 mod simd;
+mod simd_more;
+mod step_end;
 use block::{BlockLayout, BlockLu, LayoutCache};
 use simd::Simd;
+use step_end::{dense_coefficients, error_norms, PredictiveLanes};
 
-use super::control::{error_norm, StepController};
-use super::dense::DenseStep;
+use super::control::StepController;
+use super::dense::{DenseStep, DENSE_TERMS};
 use super::error::SolverError;
 use super::method::{StepMethod, StepStart, Trial};
 use super::options::{Method, SolverOptions, Stats};
@@ -334,23 +340,32 @@ where
         Next::Retry
     }
 
-    /// The bottom of the solver's trial loop: the error test of the trial
-    /// `y1`, `err` (stages in `self.method`), and the accepted step given
-    /// to `observe`. Done when the problem is finished.
-    fn end_trial(
+    /// The bottom of the solver's trial loop for lane `l` of `soa`: the
+    /// error test of its trial (`soa.y1`, `soa.err`) with error norm `e`,
+    /// and the accepted step given to `observe` with the next step size
+    /// `proposal` (the controller's, made across the lanes; None: the
+    /// controller makes it) and the interpolant of `soa.dense`. Done when
+    /// the problem is finished.
+    fn end_trial<const L: usize>(
         &mut self,
-        trial: Trial<N>,
+        l: usize,
+        soa: &Soa<N, K, L>,
+        e: f64,
+        proposal: Option<f64>,
         observe: &mut impl FnMut(usize, &DenseStep<N>),
     ) -> Option<Result<Stats, SolverError>> {
         self.stats.rhs_evals += K - 1;
+        let trial = Trial {
+            y1: Soa::<N, K, L>::gather(&soa.y1, l),
+            err: Soa::<N, K, L>::gather(&soa.err, l),
+            f1: None,
+        };
         if let Some(kind) = unusable(self.system, &trial) {
             self.stats.rejected += 1;
             self.failure = kind;
             self.h = self.controller.fail(self.h);
             return None;
         }
-        let o = &self.options;
-        let e = error_norm(&trial.err, &self.y, &trial.y1, o.rtol, &o.atol);
         if e > 1.0 {
             self.stats.rejected += 1;
             self.failure = Failure::ErrorTest;
@@ -359,15 +374,16 @@ where
         }
         let h = self.h;
         self.stats.steps += 1;
-        self.h_next = self.controller.accept(h, e);
-        let t1 = if self.last { self.t_end } else { self.t + h };
-        let at = StepStart {
-            system: self.system,
-            t: self.t,
-            y: &self.y,
-            f: &self.f,
+        self.h_next = match proposal {
+            Some(h_new) => {
+                self.controller.note_accept(h, e);
+                h_new
+            }
+            None => self.controller.accept(h, e),
         };
-        self.method.accept_into(at, h, &trial.y1, &mut self.dense);
+        let t1 = if self.last { self.t_end } else { self.t + h };
+        self.method.accepted_elsewhere();
+        soa.dense_into(l, self.t, h, &trial.y1, &mut self.dense);
         if self.last {
             self.dense.set_end_time(t1);
         }
@@ -396,6 +412,12 @@ struct Soa<const N: usize, const K: usize, const L: usize> {
     y_last: [[f64; L]; N],
     y1: [[f64; L]; N],
     err: [[f64; L]; N],
+    /// Each lane's tolerances (set when it takes a problem).
+    rtol: [f64; L],
+    atol: [[f64; L]; N],
+    /// The interpolant's coefficients of each lane's trial,
+    /// `[term][component][lane]`.
+    dense: [[[f64; L]; N]; DENSE_TERMS],
     /// The factors of every lane's W when they are of one block.
     block: BlockLu<N, L>,
     /// The layout of this round's block factorisation across the lanes.
@@ -417,6 +439,9 @@ impl<const N: usize, const K: usize, const L: usize> Soa<N, K, L> {
             y_last: [[0.0; L]; N],
             y1: [[0.0; L]; N],
             err: [[0.0; L]; N],
+            rtol: [0.0; L],
+            atol: [[1.0; L]; N],
+            dense: [[[0.0; L]; N]; DENSE_TERMS],
             block: BlockLu::new(),
             layout: None,
         })
@@ -437,6 +462,26 @@ impl<const N: usize, const K: usize, const L: usize> Soa<N, K, L> {
         self.has_ft[l] = work.has_ft;
         self.h[l] = lane.h;
         self.inv_h[l] = 1.0 / lane.h;
+    }
+
+    /// Lane `l`'s tolerances into the arrays.
+    fn set_tolerances(&mut self, l: usize, options: &SolverOptions<N>) {
+        self.rtol[l] = options.rtol;
+        for c in 0..N {
+            self.atol[c][l] = options.atol[c];
+        }
+    }
+
+    /// Lane `l`'s interpolant (`self.dense`) of the step of size `h` from
+    /// `t` to `y1` into `out`, as `rosenbrock::dense_output_into` writes it.
+    #[inline(always)]
+    fn dense_into(&self, l: usize, t: f64, h: f64, y1: &SVector<f64, N>, out: &mut DenseStep<N>) {
+        let coeffs = out.reset(t, t + h, y1);
+        for (k, ck) in coeffs.iter_mut().enumerate() {
+            for c in 0..N {
+                ck[c] = self.dense[k][c][l];
+            }
+        }
     }
 
     /// Lane `l` of `v`.
@@ -463,8 +508,11 @@ where
     let mut soa = Soa::<N, K, L>::new();
     let mut queue = 0..problems.len();
     loop {
-        for slot in lanes.iter_mut().filter(|s| s.is_none()) {
+        for (l, slot) in lanes.iter_mut().enumerate().filter(|(_, s)| s.is_none()) {
             *slot = next_lane(&mut queue, problems, &mut outcomes);
+            if let Some(lane) = slot {
+                soa.set_tolerances(l, &lane.options);
+            }
         }
         if lanes.iter().all(Option::is_none) {
             break;
@@ -493,20 +541,15 @@ where
             continue;
         }
         stage_round::<N, K, T, S, L>(simd, T::TABLEAU, &mut soa, &lanes, &ready, solve);
+        let norms = error_norms(simd, &soa.err, &soa.y, &soa.y1, soa.rtol, &soa.atol);
+        let proposals = accept_proposals(simd, &lanes, &ready, soa.h, norms);
+        dense_coefficients(simd, T::TABLEAU, &soa.y, &soa.y1, &soa.u, &mut soa.dense);
         for (l, slot) in lanes.iter_mut().enumerate() {
             let Some(lane) = slot.as_mut().filter(|_| ready[l]) else {
                 continue;
             };
-            let stages = lane.method.stages_mut();
-            for (i, ui) in stages.iter_mut().enumerate() {
-                *ui = Soa::<N, K, L>::gather(&soa.u[i], l);
-            }
-            let trial = Trial {
-                y1: Soa::<N, K, L>::gather(&soa.y1, l),
-                err: Soa::<N, K, L>::gather(&soa.err, l),
-                f1: None,
-            };
-            if let Some(r) = lane.end_trial(trial, &mut observe) {
+            let proposal = proposals.map(|p| p[l]);
+            if let Some(r) = lane.end_trial(l, &soa, norms[l], proposal, &mut observe) {
                 outcomes[lane.problem] = Some(r);
                 *slot = None;
             }
@@ -516,6 +559,31 @@ where
         .into_iter()
         .map(|o| o.expect("every problem was integrated"))
         .collect()
+}
+
+/// `StepController::accept`'s proposals for the `ready` lanes' trials of
+/// sizes `h` with error norms `norms`, made across the lanes from each
+/// lane's state (None if the controllers are not predictive: each lane's
+/// makes its own).
+#[inline(always)]
+fn accept_proposals<const N: usize, const K: usize, T, S, const L: usize>(
+    simd: Simd<L>,
+    lanes: &[Option<Lane<'_, N, K, T, S>>; L],
+    ready: &[bool; L],
+    h: [f64; L],
+    norms: [f64; L],
+) -> Option<[f64; L]> {
+    let mut states: Option<PredictiveLanes<L>> = None;
+    for (l, lane) in lanes.iter().enumerate() {
+        let Some(lane) = lane.as_ref().filter(|_| ready[l]) else {
+            continue;
+        };
+        let st = lane.controller.predictive_state()?;
+        states
+            .get_or_insert_with(|| PredictiveLanes::new(st.exponent))
+            .set(l, &st);
+    }
+    Some(states?.proposals(simd, h, norms))
 }
 
 /// How a round's W⁻¹ r are formed.

@@ -164,10 +164,11 @@ impl<const N: usize, const K: usize, T: RosenbrockScheme<K>> Rosenbrock<N, K, T>
         &self.work
     }
 
-    /// The stages of the last trial step, to be set by a caller that
-    /// computed them itself (the lanes) before [`StepMethod::accept`].
-    pub(crate) fn stages_mut(&mut self) -> &mut [SVector<f64, N>; K] {
-        &mut self.work.stages
+    /// [`StepMethod::accept`] for a caller that forms the interpolant
+    /// itself (the lanes, from their own stages): the Jacobian at the old
+    /// point is forgotten.
+    pub(crate) fn accepted_elsewhere(&mut self) {
+        self.jac_valid = false;
     }
 }
 

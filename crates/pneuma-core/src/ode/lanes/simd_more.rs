@@ -1,0 +1,130 @@
+//! [`Simd`] operations the step end needs besides those of `simd.rs`.
+
+#[cfg(target_arch = "x86_64")]
+use std::arch::x86_64::*;
+
+use super::simd::Simd;
+
+impl<const L: usize> Simd<L> {
+    /// The correctly rounded square root of each lane (IEEE, as
+    /// `f64::sqrt`).
+    #[inline(always)]
+    pub(super) fn sqrt(self, a: [f64; L]) -> [f64; L] {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `self` proves the CPU has the instruction set of L lanes
+        // (SSE2 is every x86-64's); the loads and stores are of [f64; L]
+        // arrays of exactly the register's width.
+        unsafe {
+            let mut o = [0.0; L];
+            if L == 8 {
+                _mm512_storeu_pd(o.as_mut_ptr(), _mm512_sqrt_pd(_mm512_loadu_pd(a.as_ptr())));
+                return o;
+            }
+            if L == 4 {
+                _mm256_storeu_pd(o.as_mut_ptr(), _mm256_sqrt_pd(_mm256_loadu_pd(a.as_ptr())));
+                return o;
+            }
+            if L == 2 {
+                _mm_storeu_pd(o.as_mut_ptr(), _mm_sqrt_pd(_mm_loadu_pd(a.as_ptr())));
+                return o;
+            }
+        }
+        a.map(f64::sqrt)
+    }
+
+    /// `a.max(b)` in each lane where `a` is not NaN (where `b` is, `a`);
+    /// of +0 and −0, `a`, where `f64::max` may give either.
+    #[inline(always)]
+    pub(super) fn max(self, a: [f64; L], b: [f64; L]) -> [f64; L] {
+        self.select_gt(b, a, b, a)
+    }
+
+    /// `a.min(b)` in each lane where `a` is not NaN (where `b` is, `a`);
+    /// of +0 and −0, `a`, where `f64::min` may give either.
+    #[inline(always)]
+    pub(super) fn min(self, a: [f64; L], b: [f64; L]) -> [f64; L] {
+        self.select_gt(a, b, b, a)
+    }
+
+    /// `a.clamp(lo, hi)` in each lane (NaN stays NaN), as `f64::clamp`
+    /// does it: lo where a < lo, then hi where a > hi.
+    #[inline(always)]
+    pub(super) fn clamp(self, a: [f64; L], lo: f64, hi: f64) -> [f64; L] {
+        let a = self.select_gt([lo; L], a, [lo; L], a);
+        self.select_gt(a, [hi; L], [hi; L], a)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ode::Isa;
+
+    const V: [f64; 11] = [
+        0.0,
+        2.0,
+        1.0,
+        0.25,
+        f64::INFINITY,
+        f64::NAN,
+        5e-324,
+        1e300,
+        3.0,
+        1.0 / 3.0,
+        7.25,
+    ];
+
+    fn check<const L: usize>(s: Simd<L>) -> usize {
+        let mut n = 0;
+        for k in 0..V.len() * 2 {
+            let a: [f64; L] = std::array::from_fn(|l| V[(k * 3 + l * 5) % V.len()]);
+            let b: [f64; L] = std::array::from_fn(|l| V[(k * 7 + l * 2 + 1) % V.len()]);
+            let (r, mx, mn, cl) = (s.sqrt(a), s.max(a, b), s.min(a, b), s.clamp(a, 0.5, 3.0));
+            for l in 0..L {
+                assert_eq!(r[l].to_bits(), a[l].sqrt().to_bits(), "sqrt L={L} {}", a[l]);
+                assert_eq!(
+                    cl[l].to_bits(),
+                    a[l].clamp(0.5, 3.0).to_bits(),
+                    "clamp {}",
+                    a[l]
+                );
+                if !a[l].is_nan() {
+                    assert_eq!(mx[l].to_bits(), a[l].max(b[l]).to_bits(), "max L={L}");
+                    assert_eq!(mn[l].to_bits(), a[l].min(b[l]).to_bits(), "min L={L}");
+                }
+                n += 1;
+            }
+        }
+        n
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn check8() -> usize {
+        check(Simd::<8>::new())
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn check4() -> usize {
+        check(Simd::<4>::new())
+    }
+
+    #[test]
+    fn every_width_gives_each_lane_the_f64_operation() {
+        // SAFETY: SSE2 (2 lanes) and the loop width need nothing.
+        let mut n = check(unsafe { Simd::<2>::new() }) + check(unsafe { Simd::<3>::new() });
+        #[cfg(target_arch = "x86_64")]
+        {
+            if Isa::Avx512.available() {
+                // SAFETY: checked just above.
+                n += unsafe { check8() };
+            }
+            if Isa::Avx2.available() {
+                // SAFETY: checked just above.
+                n += unsafe { check4() };
+            }
+        }
+        assert!(n >= 22 * 5, "{n} lane results checked");
+    }
+}
