@@ -212,8 +212,9 @@ pub struct SweepWay {
     /// runs (`pneuma sweep --no-reuse` turns it off).
     pub reuse: bool,
     /// Runs go on the lanes of [`Isa::preferred`] where that is faster
-    /// ([`lanes_pay_off`] for the first run's design: coupled runs on
-    /// AVX2); `--no-lanes` turns it off.
+    /// ([`lanes_pay_off`] for the first run's design and `reuse`: coupled
+    /// runs on AVX2, uncoupled ones without reuse); `--no-lanes` turns it
+    /// off.
     pub lanes: bool,
 }
 
@@ -251,7 +252,7 @@ pub fn run_ordered_as_sweep_mapped<T: Send, E>(
     let pays_off = || {
         let spec = spec_of(todo.start)?;
         let p = study.params(&spec, 0).ok()?;
-        Some(lanes_pay_off(&p, isa))
+        Some(lanes_pay_off(&p, isa, way.reuse))
     };
     if way.lanes && pays_off() == Some(true) {
         let cache = way

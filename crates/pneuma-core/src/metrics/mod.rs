@@ -559,7 +559,10 @@ pub struct AxisTracker<const M: usize> {
     positions: Option<AxisSteps>,
     cap: usize,
     x0: Option<f64>,
-    y_end: SVector<f64, M>,
+    /// x_c and the air drawn at the end of the last step (only these of
+    /// its end state: copying all of it per step was 2 % of the lanes'
+    /// time, a load that waited on the step's stores).
+    end: (f64, f64),
 }
 
 impl<const M: usize> Default for AxisTracker<M> {
@@ -582,14 +585,15 @@ impl<const M: usize> AxisTracker<M> {
             positions: Some(AxisSteps::new()),
             cap,
             x0: None,
-            y_end: SVector::zeros(),
+            end: (0.0, 0.0),
         }
     }
 
     /// Takes the axis's next accepted step.
     pub fn observe(&mut self, s: &DenseStep<M>) {
         self.x0.get_or_insert(s.y0()[axis_idx::X]);
-        self.y_end = *s.y1();
+        let y1 = s.y1();
+        self.end = (y1[axis_idx::X], y1[axis_idx::air(M)]);
         for r in &mut self.ranges {
             r.observe(s);
         }
@@ -621,8 +625,8 @@ impl<const M: usize> AxisTracker<M> {
         Some(AxisRecord {
             summary: AxisSummary {
                 x0,
-                xf: self.y_end[axis_idx::X],
-                air: self.y_end[axis_idx::air(M)],
+                xf: self.end.0,
+                air: self.end.1,
                 x_range,
                 peak_p1: p1.1,
                 peak_p2: p2.1,

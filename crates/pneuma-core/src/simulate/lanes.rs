@@ -79,19 +79,28 @@ pub fn simulate_many(
 }
 
 /// Whether a sweep of designs like `p` is faster on the lanes of `isa`
-/// than run by run: only coupled runs, where [`joint_on_lanes`] says so.
-/// An uncoupled run's axes integrate faster on AVX2 and AVX-512 since the
-/// lane arithmetic is one SIMD instruction per operation (CPU time per
-/// moving design of the 6,561 grid, reuse off, `lanes_cpu 4`, helper,
-/// loaded VM: scalar 250-280 µs, AVX2 224-255 (1.10-1.16x), AVX-512
-/// 244-272 (1.02-1.11x), SSE2 281-296 (0.89-0.95x); the CLI's
-/// `--no-reuse` sweep 0.95x the CPU of the scalar way), but a sweep with
-/// reuse (the default) measured 1.02-1.04x the CPU through the lanes (15
-/// pairs, 2 threads): its integrations are a few hundred distinct axes,
-/// and this function does not know whether the sweep shares them. Results
-/// are the same bits either way.
-pub fn lanes_pay_off(p: &Params, isa: Isa) -> bool {
-    uncoupled_axes(p).is_none() && joint_on_lanes(isa)
+/// than run by run, `reuse` telling whether it shares identical axis runs
+/// (an [`AxisCache`]):
+///
+/// - coupled runs where [`joint_on_lanes`] says so;
+/// - uncoupled runs on AVX2 and AVX-512 when the sweep does not reuse
+///   axes. With the step end across the lanes too (`ode::lanes`), CPU
+///   time per moving design of the 6,561 grid, reuse off (`lanes_cpu 4`,
+///   helper, loaded VM, interleaved): scalar 284 µs, AVX2 227 (1.25x),
+///   AVX-512 237 (1.20x), SSE2 277 (1.03x, left off); the CLI's
+///   `--no-reuse` sweep 0.86-0.88x the CPU of the scalar way (11 pairs,
+///   threads 1 and 2). With reuse (the default) the sweep integrates a
+///   few hundred distinct axes and the lanes measured 0.97-1.00x the CPU
+///   (11 pairs; 1.02-1.04x before the step end was vectorised): no gain
+///   worth leaving the scalar way's run order, whose cache the memory
+///   target was measured with.
+///
+/// Results are the same bits either way.
+pub fn lanes_pay_off(p: &Params, isa: Isa, reuse: bool) -> bool {
+    match uncoupled_axes(p) {
+        Some(_) => !reuse && matches!(isa, Isa::Avx2 | Isa::Avx512),
+        None => joint_on_lanes(isa),
+    }
 }
 
 /// Whether the run of `p` can go on the lanes: valid, a Rosenbrock method,
