@@ -187,10 +187,11 @@ impl AxisTable {
         }
         for ((lag, _), members) in &groups {
             let jobs: Vec<&AxisJob> = members.iter().map(|&i| &self.jobs[i]).collect();
+            let keep = cache.is_some();
             let results = if *lag {
-                integrate_group::<AXIS_LAG>(&jobs, isa)
+                integrate_group::<AXIS_LAG>(&jobs, isa, keep)
             } else {
-                integrate_group::<AXIS_STATIC>(&jobs, isa)
+                integrate_group::<AXIS_STATIC>(&jobs, isa, keep)
             };
             for (&i, r) in members.iter().zip(results) {
                 out[i] = Some(r);
@@ -210,8 +211,11 @@ impl AxisTable {
 }
 
 /// Integrates `jobs` (all of one state size `M` and one method) on the
-/// lanes, each into its own tracker.
-fn integrate_group<const M: usize>(jobs: &[&AxisJob], isa: Isa) -> Vec<AxisResult>
+/// lanes, each into its own tracker; the records' steps in allocations of
+/// their exact size if a cache may `keep` them, else left in the buffers
+/// they grew in (as the scalar path's, `split::Keep`: the copy was 1.5 %
+/// of a `--no-reuse` sweep's time on the lanes).
+fn integrate_group<const M: usize>(jobs: &[&AxisJob], isa: Isa, keep: bool) -> Vec<AxisResult>
 where
     Const<M>: DimMin<Const<M>, Output = Const<M>>,
 {
@@ -243,7 +247,12 @@ where
         .zip(trackers)
         .map(|(stats, tracker)| {
             let stats = stats.map_err(AxisFailure::Solver)?;
-            let record = tracker.finish().ok_or(AxisFailure::NoStep)?;
+            let record = if keep {
+                tracker.finish()
+            } else {
+                tracker.finish_transient()
+            };
+            let record = record.ok_or(AxisFailure::NoStep)?;
             Ok(Arc::new(AxisOutcome { record, stats }))
         })
         .collect()
