@@ -33,8 +33,9 @@ pub struct SweepArgs {
     #[arg(long)]
     pub no_reuse: bool,
     /// Integrate every run on its own instead of batching runs on SIMD
-    /// lanes where that is faster (coupled profiles on AVX2; the same
-    /// results; for benchmarks).
+    /// lanes where that is faster (coupled profiles on AVX2, uncoupled
+    /// ones with --no-reuse on AVX2 or AVX-512; the same results; for
+    /// benchmarks).
     #[arg(long)]
     pub no_lanes: bool,
 }
