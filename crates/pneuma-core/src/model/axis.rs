@@ -7,6 +7,7 @@ use super::chamber::{
 use super::control::proportional_voltage;
 use super::friction::FrictionLaw;
 use super::valve::{ChamberFlows, ValveLaw};
+use crate::ode::{branch, gather, gather_mask, Lanes, Mask, Real, Simd};
 use crate::params::{Cylinder, EndStops, Gas};
 
 /// Everything about one axis that does not change during a run.
@@ -48,59 +49,77 @@ pub struct AxisModel {
     derived: Derived,
 }
 
-/// The constants of an axis's rates, derived once from its parameters.
+/// The constants of an axis's rates, derived once from its parameters:
+/// f64, or one axis per lane ([`AxisModel::lane_constants`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Derived {
-    friction: FrictionLaw,
-    valve: ValveLaw,
+pub struct Derived<T: Real = f64> {
+    friction: FrictionLaw<T>,
+    valve: ValveLaw<T>,
     /// (A1 - A2) P_atm (N), the atmospheric force on the rod annulus.
-    atmosphere_force: f64,
+    atmosphere_force: T,
     /// 1 / tau of the spool lag (1/s), 0 without lag.
-    inv_time_constant: f64,
+    inv_time_constant: T,
+    area_cap: T,
+    area_rod: T,
+    stroke: T,
+    dead_length: T,
+    supply_pressure: T,
+    gain: T,
+    max_voltage: T,
+    reference: T,
+    p_atm: T,
+    kappa: T,
+    r_t0: T,
+    stop_stiffness: T,
+    stop_damping: T,
+    stop_push_only: T::Mask,
+    rod_atmosphere: T::Mask,
+    /// The same in every lane (it sets the number of states).
+    lag: bool,
 }
 
 /// Local state of one axis: position, velocity, the two pressures and
 /// (with spool lag) the spool opening.
 #[derive(Debug, Clone, Copy)]
-pub struct AxisState {
+pub struct AxisState<T = f64> {
     /// Piston position (m).
-    pub x: f64,
+    pub x: T,
     /// Piston velocity (m/s).
-    pub v: f64,
+    pub v: T,
     /// Cap-side pressure (Pa absolute).
-    pub p1: f64,
+    pub p1: T,
     /// Rod-side pressure (Pa absolute).
-    pub p2: f64,
+    pub p2: T,
     /// Spool opening (-, -1..1), 0 without lag.
-    pub xr: f64,
+    pub xr: T,
 }
 
 /// Rates of one axis and their partials with respect to the local state
 /// in the order [x, v, p1, p2, xr].
 #[derive(Debug, Clone, Copy, Default)]
-pub struct AxisRates {
+pub struct AxisRates<T = f64> {
     /// Net force on the piston except inertia (N).
-    pub force: f64,
+    pub force: T,
     /// dP1/dt (Pa/s).
-    pub dp1: f64,
+    pub dp1: T,
     /// dP2/dt (Pa/s).
-    pub dp2: f64,
+    pub dp2: T,
     /// Air drawn from the supply (kg/s).
-    pub air: f64,
+    pub air: T,
     /// Spool rate (1/s), zero without lag.
-    pub dxr: f64,
+    pub dxr: T,
     /// Coil voltage (V), reported in trajectories.
-    pub voltage: f64,
+    pub voltage: T,
     /// Partials of `force` (N per unit of each state).
-    pub j_force: [f64; 5],
+    pub j_force: [T; 5],
     /// Partials of `dp1` (Pa/s per unit of each state).
-    pub j_dp1: [f64; 5],
+    pub j_dp1: [T; 5],
     /// Partials of `dp2` (Pa/s per unit of each state).
-    pub j_dp2: [f64; 5],
+    pub j_dp2: [T; 5],
     /// Partials of `air` (kg/s per unit of each state).
-    pub j_air: [f64; 5],
+    pub j_air: [T; 5],
     /// Partials of `dxr` (1/s per unit of each state).
-    pub j_dxr: [f64; 5],
+    pub j_dxr: [T; 5],
 }
 
 impl AxisModel {
@@ -112,6 +131,11 @@ impl AxisModel {
     /// Atmospheric pressure (Pa absolute).
     pub fn p_atm(&self) -> f64 {
         self.p_atm
+    }
+
+    /// Position reference of the P loop (m).
+    pub fn reference(&self) -> f64 {
+        self.reference
     }
 
     /// Whether the axis has the spool state (R3 first-order lag).
@@ -141,6 +165,22 @@ impl AxisModel {
             } else {
                 0.0
             },
+            area_cap: cyl.area_cap,
+            area_rod: cyl.area_rod,
+            stroke: cyl.stroke,
+            dead_length: cyl.dead_length,
+            supply_pressure: cyl.supply_pressure,
+            gain: cyl.gain,
+            max_voltage: cyl.valve.max_voltage,
+            reference,
+            p_atm,
+            kappa: gas.kappa,
+            r_t0: gas.gas_constant * gas.temperature,
+            stop_stiffness: stops.stiffness,
+            stop_damping: stops.damping,
+            stop_push_only: stops.push_only,
+            rod_atmosphere,
+            lag,
         };
         AxisModel {
             cyl: cyl.clone(),
@@ -159,40 +199,16 @@ impl AxisModel {
         }
     }
 
-    /// R7: one-sided contact force at x = 0 and x = l, and dF/dx, dF/dv.
-    #[inline(always)]
-    fn end_stop(&self, x: f64, v: f64) -> (f64, f64, f64) {
-        let (k, c) = (self.stop_stiffness, self.stop_damping);
-        let (f, dx, dv) = if x < 0.0 {
-            (-k * x - c * v, -k, -c)
-        } else if x > self.cyl.stroke {
-            (-k * (x - self.cyl.stroke) - c * v, -k, -c)
-        } else {
-            return (0.0, 0.0, 0.0);
-        };
-        // Push-only contact: the lower stop pushes out (f >= 0), the upper
-        // one pushes in (f <= 0); the wrong sign is a pull and is cut.
-        let pulls = if x < 0.0 { f < 0.0 } else { f > 0.0 };
-        if self.stop_push_only && pulls {
-            (0.0, 0.0, 0.0)
-        } else {
-            (f, dx, dv)
-        }
-    }
-
     /// The commanded spool opening and d x_r / d x, with the voltage.
     #[inline(always)]
     pub fn commanded_spool(&self, x: f64) -> (f64, f64, f64) {
-        let valve = &self.cyl.valve;
-        let (u, du_dx) = proportional_voltage(self.cyl.gain, self.reference, x, valve.max_voltage);
-        let (xr, dxr_du) = self.derived.valve.spool_opening(u);
-        (xr, dxr_du * du_dx, u)
+        self.derived.commanded_spool(x)
     }
 
     /// All rates of the axis at state `s`, with partial derivatives.
     #[inline]
     pub fn rates(&self, s: &AxisState) -> AxisRates {
-        self.eval(s)
+        self.derived.eval(s)
     }
 
     /// The rates of the axis at `s` without partial derivatives (the rhs).
@@ -201,7 +217,7 @@ impl AxisModel {
     /// drops every partial: the values are the same bits.
     #[inline]
     pub fn values(&self, s: &AxisState) -> AxisRates {
-        let r = self.eval(s);
+        let r = self.derived.eval(s);
         AxisRates {
             force: r.force,
             dp1: r.dp1,
@@ -213,27 +229,91 @@ impl AxisModel {
         }
     }
 
+    /// The rate constants of `axes`, one axis per lane, for
+    /// [`Derived::eval`] on [`Lanes`]. All must have spool lag, or none.
+    #[inline(always)]
+    pub fn lane_constants<const L: usize>(s: Simd<L>, axes: &[&AxisModel; L]) -> Derived<Lanes<L>> {
+        let d = axes.map(|a| &a.derived);
+        debug_assert!(d.iter().all(|x| x.lag == d[0].lag));
+        Derived {
+            friction: FrictionLaw::lanes(s, &d.map(|x| &x.friction)),
+            valve: ValveLaw::lanes(s, &d.map(|x| &x.valve)),
+            atmosphere_force: gather(s, &d, |x| x.atmosphere_force),
+            inv_time_constant: gather(s, &d, |x| x.inv_time_constant),
+            area_cap: gather(s, &d, |x| x.area_cap),
+            area_rod: gather(s, &d, |x| x.area_rod),
+            stroke: gather(s, &d, |x| x.stroke),
+            dead_length: gather(s, &d, |x| x.dead_length),
+            supply_pressure: gather(s, &d, |x| x.supply_pressure),
+            gain: gather(s, &d, |x| x.gain),
+            max_voltage: gather(s, &d, |x| x.max_voltage),
+            reference: gather(s, &d, |x| x.reference),
+            p_atm: gather(s, &d, |x| x.p_atm),
+            kappa: gather(s, &d, |x| x.kappa),
+            r_t0: gather(s, &d, |x| x.r_t0),
+            stop_stiffness: gather(s, &d, |x| x.stop_stiffness),
+            stop_damping: gather(s, &d, |x| x.stop_damping),
+            stop_push_only: gather_mask(s, &d, |x| x.stop_push_only),
+            rod_atmosphere: gather_mask(s, &d, |x| x.rod_atmosphere),
+            lag: d[0].lag,
+        }
+    }
+}
+
+impl<T: Real> Derived<T> {
+    /// R7: one-sided contact force at x = 0 and x = l, and dF/dx, dF/dv.
+    #[inline(always)]
+    fn end_stop(&self, x: T, v: T) -> (T, T, T) {
+        let (k, c, zero) = (self.stop_stiffness, self.stop_damping, x.splat(0.0));
+        let (below, above) = (x.lt(zero), x.gt(self.stroke));
+        // The scalar path returns at once off the stops, as most states are.
+        if T::one_side(below.or(above)) == Some(false) {
+            return (zero, zero, zero);
+        }
+        let f = T::select(below, -k * x - c * v, -k * (x - self.stroke) - c * v);
+        // Push-only contact: the lower stop pushes out (f >= 0), the upper
+        // one pushes in (f <= 0); the wrong sign is a pull and is cut.
+        let pulls = below.and(f.lt(zero)).or(below.not().and(f.gt(zero)));
+        let on = below.or(above).and(self.stop_push_only.and(pulls).not());
+        (
+            T::select(on, f, zero),
+            T::select(on, -k, zero),
+            T::select(on, -c, zero),
+        )
+    }
+
+    /// The commanded spool opening and d x_r / d x, with the voltage.
+    #[inline(always)]
+    fn commanded_spool(&self, x: T) -> (T, T, T) {
+        let (u, du_dx) = proportional_voltage(self.gain, self.reference, x, self.max_voltage);
+        let (xr, dxr_du) = self.valve.spool_opening(u);
+        (xr, dxr_du * du_dx, u)
+    }
+
     /// dx_r/dt and its partials [x, v, p1, p2, xr] (R3 lag), zero with a
     /// static spool.
     #[inline(always)]
-    fn spool_rate(&self, s: &AxisState, xr_cmd: f64, dxr_cmd_dx: f64) -> (f64, [f64; 5]) {
+    fn spool_rate(&self, s: &AxisState<T>, xr_cmd: T, dxr_cmd_dx: T) -> (T, [T; 5]) {
+        let zero = s.x.splat(0.0);
         if self.lag {
-            let k = self.derived.inv_time_constant;
-            ((xr_cmd - s.xr) * k, [dxr_cmd_dx * k, 0.0, 0.0, 0.0, -k])
+            let k = self.inv_time_constant;
+            ((xr_cmd - s.xr) * k, [dxr_cmd_dx * k, zero, zero, zero, -k])
         } else {
-            (0.0, [0.0; 5])
+            (zero, [zero; 5])
         }
     }
 
     /// The chamber pressure rates (cap, rod) with the valve flows at spool
     /// opening `xr`.
     #[inline(always)]
-    fn chambers(&self, s: &AxisState, xr: f64) -> (ChamberFlows, PressureRate, PressureRate) {
-        let c = &self.cyl;
+    fn chambers(
+        &self,
+        s: &AxisState<T>,
+        xr: T,
+    ) -> (ChamberFlows<T>, PressureRate<T>, PressureRate<T>) {
         let fl = self
-            .derived
             .valve
-            .chamber_flows(xr, s.p1, s.p2, c.supply_pressure, self.p_atm);
+            .chamber_flows(xr, s.p1, s.p2, self.supply_pressure, self.p_atm);
         let gas = ChamberGas {
             kappa: self.kappa,
             r_t0: self.r_t0,
@@ -242,8 +322,8 @@ impl AxisModel {
         let cap = cap_side(
             gas,
             CapChamber {
-                area: c.area_cap,
-                dead_length: c.dead_length,
+                area: self.area_cap,
+                dead_length: self.dead_length,
             },
             piston,
             PortFlow {
@@ -255,9 +335,9 @@ impl AxisModel {
         let rod = rod_side(
             gas,
             RodChamber {
-                area: c.area_rod,
-                stroke: c.stroke,
-                dead_length: c.dead_length,
+                area: self.area_rod,
+                stroke: self.stroke,
+                dead_length: self.dead_length,
             },
             piston,
             PortFlow {
@@ -269,26 +349,30 @@ impl AxisModel {
         (fl, cap, rod)
     }
 
+    /// All rates of the axis at `s` with their partials: the one
+    /// evaluation of the scalar path and of the lanes.
     #[inline(always)]
-    fn eval(&self, s: &AxisState) -> AxisRates {
-        let c = &self.cyl;
+    pub fn eval(&self, s: &AxisState<T>) -> AxisRates<T> {
+        let (zero, one) = (s.x.splat(0.0), s.x.splat(1.0));
         let (xr_cmd, dxr_cmd_dx, voltage) = self.commanded_spool(s.x);
         // Static spool: x_r follows the command and depends on x.
         let (xr, dxr_dx) = if self.lag {
-            (s.xr, 0.0)
+            (s.xr, zero)
         } else {
             (xr_cmd, dxr_cmd_dx)
         };
         let (fl, cap, rod) = self.chambers(s, xr);
-        let fr = self.derived.friction.force(s.v, s.p1, s.p2);
+        let fr = self.friction.force(s.v, s.p1, s.p2);
         let (f_end, dfe_dx, dfe_dv) = self.end_stop(s.x, s.v);
 
-        let mut force = c.area_cap * s.p1 - c.area_rod * s.p2 - fr.force + f_end;
-        if self.rod_atmosphere {
-            force -= self.derived.atmosphere_force;
-        }
+        let force = self.area_cap * s.p1 - self.area_rod * s.p2 - fr.force + f_end;
+        let force = branch!(T, self.rod_atmosphere, force - self.atmosphere_force, force);
         // Derivatives of the flows through x_r: via x (static) or the xr state (lag).
-        let (via_x, via_xr) = if self.lag { (0.0, 1.0) } else { (dxr_dx, 0.0) };
+        let (via_x, via_xr) = if self.lag {
+            (zero, one)
+        } else {
+            (dxr_dx, zero)
+        };
         let (dxr, j_dxr) = self.spool_rate(s, xr_cmd, dxr_cmd_dx);
         AxisRates {
             force,
@@ -300,27 +384,27 @@ impl AxisModel {
             j_force: [
                 dfe_dx,
                 -fr.d_v + dfe_dv,
-                c.area_cap - fr.d_p1,
-                -c.area_rod - fr.d_p2,
-                0.0,
+                self.area_cap - fr.d_p1,
+                -self.area_rod - fr.d_p2,
+                zero,
             ],
             j_dp1: [
                 cap.d_x + cap.d_mdot * fl.d_into_1_d_xr * via_x,
                 cap.d_v,
                 cap.d_p,
-                0.0,
+                zero,
                 cap.d_mdot * fl.d_into_1_d_xr * via_xr,
             ],
             j_dp2: [
                 rod.d_x + rod.d_mdot * fl.d_out_of_2_d_xr * via_x,
                 rod.d_v,
-                0.0,
+                zero,
                 rod.d_p,
                 rod.d_mdot * fl.d_out_of_2_d_xr * via_xr,
             ],
             j_air: [
                 fl.d_supply_d_xr * via_x,
-                0.0,
+                zero,
                 fl.d_supply_d_p1,
                 fl.d_supply_d_p2,
                 fl.d_supply_d_xr * via_xr,

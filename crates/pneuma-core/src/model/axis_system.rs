@@ -12,8 +12,8 @@
 //! the spool opening of the spool lag (M = 6): the air mass, a quadrature,
 //! comes last, so the Jacobian's one dense block is the leading one.
 
-use super::axis::{AxisModel, AxisRates, AxisState};
-use crate::ode::{OdeSystem, Structure};
+use super::axis::{AxisModel, AxisRates, AxisState, Derived};
+use crate::ode::{gather, LaneCache, Lanes, OdeSystem, Simd, Structure};
 use nalgebra::{SMatrix, SVector};
 
 /// Index of each state of one axis.
@@ -135,7 +135,99 @@ impl<const M: usize> AxisSystem<M> {
     }
 }
 
+/// The rates of `systems` at the lanes' states `y` (`[component][lane]`),
+/// one axis per lane, each lane the bits of [`AxisModel::rates`], with the
+/// lanes' 1 / mass; the constants gathered across the lanes come from
+/// `cache` while the same axes occupy the lanes.
+#[inline(always)]
+fn lane_rates<const M: usize, const L: usize>(
+    simd: Simd<L>,
+    systems: &[&AxisSystem<M>; L],
+    cache: &mut LaneCache,
+    y: &[[f64; L]; M],
+) -> (AxisRates<Lanes<L>>, Lanes<L>) {
+    let (d, inv_mass): &(Derived<Lanes<L>>, Lanes<L>) = cache.get(systems, || {
+        (
+            AxisModel::lane_constants(simd, &systems.map(|s| &s.axis)),
+            gather(simd, systems, |s| s.inv_mass),
+        )
+    });
+    let lane = |c: usize| Lanes::new(simd, y[c]);
+    let s = AxisState {
+        x: lane(axis_idx::X),
+        v: lane(axis_idx::V),
+        p1: lane(axis_idx::P1),
+        p2: lane(axis_idx::P2),
+        xr: if M == AXIS_LAG {
+            lane(axis_idx::XR)
+        } else {
+            Lanes::new(simd, [0.0; L])
+        },
+    };
+    (d.eval(&s), *inv_mass)
+}
+
+/// [`AxisSystem::rhs_from`] across the lanes.
+#[inline(always)]
+fn lane_rhs<const M: usize, const L: usize>(
+    y: &[[f64; L]; M],
+    r: &AxisRates<Lanes<L>>,
+    inv_mass: Lanes<L>,
+) -> [[f64; L]; M] {
+    let mut d = [[0.0; L]; M];
+    d[axis_idx::X] = y[axis_idx::V];
+    d[axis_idx::V] = (r.force * inv_mass).get();
+    d[axis_idx::P1] = r.dp1.get();
+    d[axis_idx::P2] = r.dp2.get();
+    d[axis_idx::air(M)] = r.air.get();
+    if M == AXIS_LAG {
+        d[axis_idx::XR] = r.dxr.get();
+    }
+    d
+}
+
 impl<const M: usize> OdeSystem<M> for AxisSystem<M> {
+    const LANE_RATES: bool = true;
+
+    /// The lanes' rates in SIMD ([`AxisModel::lane_constants`]).
+    #[inline(always)]
+    fn rhs_lanes<const L: usize>(
+        simd: Simd<L>,
+        systems: &[&Self; L],
+        cache: &mut LaneCache,
+        _t: &[f64; L],
+        y: &[[f64; L]; M],
+    ) -> [[f64; L]; M] {
+        let (r, inv_mass) = lane_rates(simd, systems, cache, y);
+        lane_rhs(y, &r, inv_mass)
+    }
+
+    /// The lanes' rates and partials in SIMD, placed as
+    /// [`AxisSystem::jacobian_from`] places them.
+    #[inline(always)]
+    fn rhs_and_jacobian_lanes<const L: usize>(
+        simd: Simd<L>,
+        systems: &[&Self; L],
+        cache: &mut LaneCache,
+        _t: &[f64; L],
+        y: &[[f64; L]; M],
+    ) -> ([[f64; L]; M], [[[f64; L]; M]; M]) {
+        let (r, inv_mass) = lane_rates(simd, systems, cache, y);
+        let mut j = [[[0.0; L]; M]; M];
+        let n_local = if M == AXIS_LAG { 5 } else { 4 };
+        j[axis_idx::X][axis_idx::V] = [1.0; L];
+        for (k, &col) in LOCAL.iter().enumerate().take(n_local) {
+            j[axis_idx::V][col] = (inv_mass * r.j_force[k]).get();
+            j[axis_idx::P1][col] = r.j_dp1[k].get();
+            j[axis_idx::P2][col] = r.j_dp2[k].get();
+            j[axis_idx::air(M)][col] = r.j_air[k].get();
+            if M == AXIS_LAG {
+                j[axis_idx::XR][col] = r.j_dxr[k].get();
+            }
+        }
+        (lane_rhs(y, &r, inv_mass), j)
+    }
+
     /// Always inlined into the stages: called, it handed f back through
     /// memory, stored a component at a time and loaded two at a time, and
     /// a wide load of narrow stores waits for them to retire (about a

@@ -1,68 +1,71 @@
-//! Chamber pressure dynamics (paper eqs. 7-10 with reading R4).
+//! Chamber pressure dynamics (paper eqs. 7-10 with reading R4), in the
+//! arithmetic of [`Real`]: f64, or one chamber per SIMD lane.
+
+use crate::ode::Real;
 
 /// Time derivative of a chamber pressure and its partials.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PressureRate {
+pub struct PressureRate<T = f64> {
     /// dP/dt (Pa/s).
-    pub rate: f64,
+    pub rate: T,
     /// d(dP/dt)/dx (Pa/(s m)).
-    pub d_x: f64,
+    pub d_x: T,
     /// d(dP/dt)/dv (Pa/m).
-    pub d_v: f64,
+    pub d_v: T,
     /// d(dP/dt)/dP (1/s).
-    pub d_p: f64,
+    pub d_p: T,
     /// Partial with respect to the mass flow term (Pa/kg).
-    pub d_mdot: f64,
+    pub d_mdot: T,
 }
 
 /// The gas of a chamber's energy balance.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ChamberGas {
+pub struct ChamberGas<T = f64> {
     /// Polytropic exponent kappa (-).
-    pub kappa: f64,
+    pub kappa: T,
     /// R T0: gas constant times supply temperature (J/kg = m²/s²).
-    pub r_t0: f64,
+    pub r_t0: T,
 }
 
 /// Where the piston is: position x (m) and velocity v (m/s).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PistonMotion {
+pub struct PistonMotion<T = f64> {
     /// Position x from the retracted end (m).
-    pub x: f64,
+    pub x: T,
     /// Velocity v (m/s).
-    pub v: f64,
+    pub v: T,
 }
 
 /// A chamber's pressure and the mass flow through its port.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PortFlow {
+pub struct PortFlow<T = f64> {
     /// Chamber pressure P (Pa absolute).
-    pub p: f64,
+    pub p: T,
     /// Mass flow (kg/s): into the cap chamber, out of the rod chamber.
-    pub mdot: f64,
+    pub mdot: T,
     /// d mdot / dP of that flow with respect to this chamber's pressure
     /// (kg/(s Pa)).
-    pub d_mdot_d_p: f64,
+    pub d_mdot_d_p: T,
 }
 
 /// Geometry of the cap-side chamber: V1 = A1 (l0 + x).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CapChamber {
+pub struct CapChamber<T = f64> {
     /// Piston area A1 (m²).
-    pub area: f64,
+    pub area: T,
     /// Dead length l0 (m).
-    pub dead_length: f64,
+    pub dead_length: T,
 }
 
 /// Geometry of the rod-side chamber: V2 = A2 (l + l0 - x).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RodChamber {
+pub struct RodChamber<T = f64> {
     /// Annulus area A2 (m²).
-    pub area: f64,
+    pub area: T,
     /// Stroke l (m).
-    pub stroke: f64,
+    pub stroke: T,
     /// Dead length l0 (m).
-    pub dead_length: f64,
+    pub dead_length: T,
 }
 
 /// Cap side: V1 = A1 (l0 + x), dP1/dt = kappa/V1 (R T0 mdot_in - P1 A1 v),
@@ -71,12 +74,12 @@ pub struct RodChamber {
 /// R4: the printed `R mdot` lacks the temperature; `gas.r_t0` = R T0
 /// restores it.
 #[inline(always)]
-pub fn cap_side(
-    gas: ChamberGas,
-    chamber: CapChamber,
-    piston: PistonMotion,
-    port: PortFlow,
-) -> PressureRate {
+pub fn cap_side<T: Real>(
+    gas: ChamberGas<T>,
+    chamber: CapChamber<T>,
+    piston: PistonMotion<T>,
+    port: PortFlow<T>,
+) -> PressureRate<T> {
     let ChamberGas { kappa, r_t0 } = gas;
     let CapChamber { area, dead_length } = chamber;
     let PistonMotion { x, v } = piston;
@@ -100,12 +103,12 @@ pub fn cap_side(
 /// Rod side: V2 = A2 (l + l0 - x), dP2/dt = kappa/V2 (-R T0 mdot_out + P2 A2 v),
 /// `port.mdot` being the outflow.
 #[inline(always)]
-pub fn rod_side(
-    gas: ChamberGas,
-    chamber: RodChamber,
-    piston: PistonMotion,
-    port: PortFlow,
-) -> PressureRate {
+pub fn rod_side<T: Real>(
+    gas: ChamberGas<T>,
+    chamber: RodChamber<T>,
+    piston: PistonMotion<T>,
+    port: PortFlow<T>,
+) -> PressureRate<T> {
     let ChamberGas { kappa, r_t0 } = gas;
     let RodChamber {
         area,

@@ -1,5 +1,7 @@
 //! Setpoint splitting and the proportional position loops (paper sec. IV).
 
+use crate::ode::{branch, Real};
+
 /// References (r_a, r_b) for the two axes: r_a = sigma r, r_b = (1 - sigma) r.
 #[inline(always)]
 pub fn split_reference(r: f64, sigma: f64) -> (f64, f64) {
@@ -8,15 +10,15 @@ pub fn split_reference(r: f64, sigma: f64) -> (f64, f64) {
 
 /// Coil voltage u = K (r - x) clamped to +-u_max (V), and du/dx (V/m).
 #[inline(always)]
-pub fn proportional_voltage(gain: f64, reference: f64, x: f64, u_max: f64) -> (f64, f64) {
+pub fn proportional_voltage<T: Real>(gain: T, reference: T, x: T, u_max: T) -> (T, T) {
     let u = gain * (reference - x);
-    if u > u_max {
-        (u_max, 0.0)
-    } else if u < -u_max {
-        (-u_max, 0.0)
-    } else {
-        (u, -gain)
-    }
+    let zero = x.splat(0.0);
+    branch!(
+        T,
+        u.gt(u_max),
+        (u_max, zero),
+        branch!(T, u.lt(-u_max), (-u_max, zero), (u, -gain)),
+    )
 }
 
 #[cfg(test)]

@@ -1,18 +1,19 @@
 //! Friction of one piston (paper eqs. 15-16 with reading R5).
 
+use crate::ode::{branch, gather, gather_mask, rare, Lanes, Mask, Real, Simd};
 use crate::params::Friction;
 
 /// A friction force (N) and its partial derivatives.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FrictionForce {
+pub struct FrictionForce<T = f64> {
     /// The friction force F_f (N), opposing v.
-    pub force: f64,
+    pub force: T,
     /// dF/dv (N s/m): about (F_k + F_pr)/v_eps ~ 3e6 at rest, the stiffness.
-    pub d_v: f64,
+    pub d_v: T,
     /// dF/dP1 (N/Pa), from the seal term.
-    pub d_p1: f64,
+    pub d_p1: T,
     /// dF/dP2 (N/Pa), from the seal term.
-    pub d_p2: f64,
+    pub d_p2: T,
 }
 
 /// How (|v|/v_s)^delta is formed: exactly by products and square roots for
@@ -43,14 +44,55 @@ impl StribeckPower {
     }
 
     /// r^delta (r >= 0).
-    #[inline(always)]
+    #[cfg(test)]
     fn apply(self, r: f64) -> f64 {
-        match self {
-            StribeckPower::One => r,
-            StribeckPower::ThreeHalves => r * r.sqrt(),
-            StribeckPower::Two => r * r,
-            StribeckPower::Other(delta) => r.powf(delta),
+        PowerOf::<f64>::of(self).apply(r)
+    }
+}
+
+/// [`StribeckPower`] as masks per lane, so that lanes of different
+/// exponents each take their own form.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct PowerOf<T: Real> {
+    one: T::Mask,
+    three_halves: T::Mask,
+    two: T::Mask,
+    /// delta (-), for `powf` in the other lanes.
+    delta: T,
+}
+
+impl PowerOf<f64> {
+    fn of(p: StribeckPower) -> Self {
+        PowerOf {
+            one: p == StribeckPower::One,
+            three_halves: p == StribeckPower::ThreeHalves,
+            two: p == StribeckPower::Two,
+            delta: match p {
+                StribeckPower::One => 1.0,
+                StribeckPower::ThreeHalves => 1.5,
+                StribeckPower::Two => 2.0,
+                StribeckPower::Other(d) => d,
+            },
         }
+    }
+}
+
+impl<T: Real> PowerOf<T> {
+    /// r^delta (r >= 0).
+    #[inline(always)]
+    fn apply(self, r: T) -> T {
+        let other = self.one.or(self.three_halves).or(self.two).not();
+        branch!(
+            T,
+            self.one,
+            r,
+            branch!(
+                T,
+                self.three_halves,
+                r * r.sqrt(),
+                rare!(T, other, r.powf(self.delta), r * r),
+            ),
+        )
     }
 }
 
@@ -58,18 +100,18 @@ impl StribeckPower {
 /// run: the reciprocal velocities (so that no division is left in the
 /// force) and how the Stribeck power is formed.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FrictionLaw {
-    viscous: f64,
-    coulomb: f64,
-    stribeck: f64,
-    exponent: f64,
-    power: StribeckPower,
-    seal: f64,
-    seal_opposes_motion: bool,
+pub struct FrictionLaw<T: Real = f64> {
+    viscous: T,
+    coulomb: T,
+    stribeck: T,
+    exponent: T,
+    power: PowerOf<T>,
+    seal: T,
+    seal_opposes_motion: T::Mask,
     /// 1 / v_s (s/m).
-    inv_stribeck_velocity: f64,
+    inv_stribeck_velocity: T,
     /// 1 / v_eps (s/m).
-    inv_sign_velocity: f64,
+    inv_sign_velocity: T,
 }
 
 /// R5b: s = tanh(z) with ds/dz = 1 - s^2, from one `exp`.
@@ -84,15 +126,22 @@ pub struct FrictionLaw {
 /// e < 1e-304 is about to leave the normal range: s is +-1 and the slope
 /// 0 (a slope below 1e-303 changes no sum it enters), without `exp`
 /// going through its underflow path.
+///
+/// exp is libm's ([`Real::exp`]) on the scalar path and on every lane.
 #[inline(always)]
-fn tanh_and_slope(z: f64) -> (f64, f64) {
-    if z.abs() > 350.0 {
-        return (1.0f64.copysign(z), 0.0);
-    }
-    let e = (-2.0 * z.abs()).exp();
-    let q = 1.0 / (1.0 + e);
-    let s = ((1.0 - e) * q).copysign(z);
-    (s, 4.0 * e * q * q)
+fn tanh_and_slope<T: Real>(z: T) -> (T, T) {
+    let one = z.splat(1.0);
+    branch!(
+        T,
+        z.abs().gt(z.splat(350.0)),
+        (one.copysign(z), z.splat(0.0)),
+        {
+            let e = (z.splat(-2.0) * z.abs()).exp();
+            let q = one / (one + e);
+            let s = ((one - e) * q).copysign(z);
+            (s, z.splat(4.0) * e * q * q)
+        },
+    )
 }
 
 impl FrictionLaw {
@@ -104,7 +153,7 @@ impl FrictionLaw {
             coulomb: f.coulomb,
             stribeck: f.stribeck,
             exponent: f.stribeck_exponent,
-            power: StribeckPower::of(f.stribeck_exponent),
+            power: PowerOf::of(StribeckPower::of(f.stribeck_exponent)),
             seal: f.seal_coefficient,
             seal_opposes_motion,
             inv_stribeck_velocity: 1.0 / f.stribeck_velocity,
@@ -112,6 +161,29 @@ impl FrictionLaw {
         }
     }
 
+    /// The laws of `parts`, one per lane.
+    #[inline(always)]
+    pub(crate) fn lanes<const L: usize>(s: Simd<L>, parts: &[&Self; L]) -> FrictionLaw<Lanes<L>> {
+        FrictionLaw {
+            viscous: gather(s, parts, |p| p.viscous),
+            coulomb: gather(s, parts, |p| p.coulomb),
+            stribeck: gather(s, parts, |p| p.stribeck),
+            exponent: gather(s, parts, |p| p.exponent),
+            power: PowerOf {
+                one: gather_mask(s, parts, |p| p.power.one),
+                three_halves: gather_mask(s, parts, |p| p.power.three_halves),
+                two: gather_mask(s, parts, |p| p.power.two),
+                delta: gather(s, parts, |p| p.power.delta),
+            },
+            seal: gather(s, parts, |p| p.seal),
+            seal_opposes_motion: gather_mask(s, parts, |p| p.seal_opposes_motion),
+            inv_stribeck_velocity: gather(s, parts, |p| p.inv_stribeck_velocity),
+            inv_sign_velocity: gather(s, parts, |p| p.inv_sign_velocity),
+        }
+    }
+}
+
+impl<T: Real> FrictionLaw<T> {
     /// F_f = f_l v + (F_k + F_pr exp(-(|v|/v_s)^delta)) s(v) + seal term,
     /// with its partials.
     ///
@@ -119,7 +191,7 @@ impl FrictionLaw {
     /// R5c: seal term k_p (P1 - P2) as printed, or k_p |P1 - P2| s(v) when
     /// `seal_opposes_motion`.
     #[inline(always)]
-    pub fn force(&self, v: f64, p1: f64, p2: f64) -> FrictionForce {
+    pub fn force(&self, v: T, p1: T, p2: T) -> FrictionForce<T> {
         let (s, ds_dz) = tanh_and_slope(v * self.inv_sign_velocity);
         let ds = ds_dz * self.inv_sign_velocity;
         let ratio = v.abs() * self.inv_stribeck_velocity;
@@ -128,31 +200,36 @@ impl FrictionLaw {
         // d/dv of exp(-(|v|/v_s)^delta) = -delta (|v|/v_s)^(delta-1) sign(v)/v_s * decay.
         // At v = 0 the one-sided slopes differ in sign, but s(0) = 0 multiplies
         // the term, so the product's derivative is zero.
-        let d_decay = if v == 0.0 {
-            0.0
-        } else {
-            -self.exponent * pow / ratio * v.signum() * self.inv_stribeck_velocity * decay
-        };
+        let d_decay = branch!(
+            T,
+            v.eq(v.splat(0.0)),
+            v.splat(0.0),
+            -self.exponent * pow / ratio * v.signum() * self.inv_stribeck_velocity * decay,
+        );
         let level = self.coulomb + self.stribeck * decay;
-        let mut out = FrictionForce {
-            force: self.viscous * v + level * s,
-            d_v: self.viscous + level * ds + self.stribeck * d_decay * s,
-            d_p1: 0.0,
-            d_p2: 0.0,
-        };
+        let force = self.viscous * v + level * s;
+        let d_v = self.viscous + level * ds + self.stribeck * d_decay * s;
         let dp = p1 - p2;
-        if self.seal_opposes_motion {
-            out.force += self.seal * dp.abs() * s;
-            out.d_v += self.seal * dp.abs() * ds;
-            let g = self.seal * dp.signum() * s;
-            out.d_p1 = g;
-            out.d_p2 = -g;
-        } else {
-            out.force += self.seal * dp;
-            out.d_p1 = self.seal;
-            out.d_p2 = -self.seal;
+        let (force, d_v, d_p1, d_p2) = branch!(
+            T,
+            self.seal_opposes_motion,
+            {
+                let g = self.seal * dp.signum() * s;
+                (
+                    force + self.seal * dp.abs() * s,
+                    d_v + self.seal * dp.abs() * ds,
+                    g,
+                    -g,
+                )
+            },
+            (force + self.seal * dp, d_v, self.seal, -self.seal),
+        );
+        FrictionForce {
+            force,
+            d_v,
+            d_p1,
+            d_p2,
         }
-        out
     }
 }
 

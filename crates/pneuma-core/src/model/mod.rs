@@ -323,6 +323,8 @@ pub fn absolute_tolerances<const N: usize>(atol_position: f64) -> SVector<f64, N
 }
 
 #[cfg(test)]
+mod lane_tests;
+#[cfg(test)]
 mod tests;
 
 /// The largest static force each cylinder's pressures can exert outwards,

@@ -24,9 +24,12 @@
 use nalgebra::{Const, DimMin, SVector};
 
 mod block;
+mod real;
 mod simd;
 use block::{BlockLayout, BlockLu, LayoutCache};
-use simd::Simd;
+pub(crate) use real::{blend_fields, branch, rare};
+pub use real::{gather, gather_mask, Blend, LaneMask, Lanes, Mask, Real};
+pub use simd::Simd;
 
 use super::control::{error_norm, StepController};
 use super::dense::DenseStep;

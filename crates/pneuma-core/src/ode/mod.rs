@@ -43,10 +43,14 @@ mod tests;
 pub use dense::{for_each_common_interval, DenseStep, DENSE_TERMS};
 pub use dopri5::Dopri5;
 pub use error::SolverError;
-pub use lanes::{integrate_lanes, Isa, LaneProblem};
+pub(crate) use lanes::{blend_fields, branch, rare};
+pub use lanes::{
+    gather, gather_mask, integrate_lanes, Blend, Isa, LaneMask, LaneProblem, Lanes, Mask, Real,
+    Simd,
+};
 pub use linear::{Structure, StructuredLu};
 pub use method::{StepMethod, StepStart, Trial};
 pub use options::{Method, MethodProperties, SolverOptions, Stats, DEFAULT_MAX_STEPS};
-pub use problem::OdeSystem;
+pub use problem::{LaneCache, OdeSystem};
 pub use rosenbrock::{Rodas4, Rodas4p2, Rodas5p, Rosenbrock, RosenbrockScheme};
 pub use solver::{integrate, integrate_with, AnySolver, Solver};

@@ -17,15 +17,17 @@
 use std::arch::x86_64::*;
 
 /// Proof that the CPU has the instruction set of `L` lanes (AVX-512F for
-/// 8, AVX2 for 4); the operations are its methods.
-#[derive(Clone, Copy)]
-pub(super) struct Simd<const L: usize>(());
+/// 8, AVX2 for 4); the operations are its methods. The lanes hand it to
+/// [`OdeSystem::rhs_lanes`](crate::ode::OdeSystem::rhs_lanes), whose
+/// systems compute on [`Lanes`] made with it.
+#[derive(Clone, Copy, Debug)]
+pub struct Simd<const L: usize>(());
 
 impl<const L: usize> Simd<L> {
     /// # Safety
     /// The CPU has AVX-512F if `L` is 8, AVX2 if `L` is 4.
     #[inline(always)]
-    pub(super) unsafe fn new() -> Self {
+    pub unsafe fn new() -> Self {
         Simd(())
     }
 }
@@ -37,7 +39,7 @@ macro_rules! op {
     ($name:ident, |$($v:ident),+| $scalar:expr,
      $w8:expr, $w4:expr, $w2:expr) => {
         #[inline(always)]
-        pub(super) fn $name(self, $($v: [f64; L]),+) -> [f64; L] {
+        pub(crate) fn $name(self, $($v: [f64; L]),+) -> [f64; L] {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `self` proves the CPU has the instruction set of L
             // lanes (SSE2 is every x86-64's); the loads and stores are of
@@ -141,6 +143,138 @@ impl<const L: usize> Simd<L> {
     );
 }
 
+/// All bits set where `b`: the form of a lane's condition (a mask).
+#[inline(always)]
+fn bits(b: bool) -> f64 {
+    f64::from_bits(if b { u64::MAX } else { 0 })
+}
+
+/// A bitwise operation on the f64s' bits.
+#[inline(always)]
+fn bitwise(a: f64, b: f64, f: impl Fn(u64, u64) -> u64) -> f64 {
+    f64::from_bits(f(a.to_bits(), b.to_bits()))
+}
+
+/// The AVX-512 mask of the lanes whose bits are not all zero.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn mask8(m: __m512d) -> __mmask8 {
+    let m = _mm512_castpd_si512(m);
+    _mm512_test_epi64_mask(m, m)
+}
+
+/// Set bits in the lanes of AVX-512 mask `k`.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn bits8(k: __mmask8) -> __m512d {
+    _mm512_castsi512_pd(_mm512_maskz_set1_epi64(k, -1))
+}
+
+/// A comparison as a mask per lane (all bits set where it holds, false
+/// with a NaN as f64's operators).
+macro_rules! cmp {
+    ($name:ident, $op:tt, $pred:ident, $sse:ident) => {
+        op!(
+            $name,
+            |a, b| bits(a $op b),
+            bits8(_mm512_cmp_pd_mask::<$pred>(a, b)),
+            _mm256_cmp_pd::<$pred>(a, b),
+            $sse(a, b)
+        );
+    };
+}
+
+impl<const L: usize> Simd<L> {
+    // IEEE square root, correctly rounded as f64::sqrt.
+    op!(
+        sqrt,
+        |a| a.sqrt(),
+        _mm512_sqrt_pd(a),
+        _mm256_sqrt_pd(a),
+        _mm_sqrt_pd(a)
+    );
+    // |a| with the sign bit of `b`, as f64::copysign.
+    op!(
+        copysign,
+        |a, b| a.copysign(b),
+        _mm512_castsi512_pd(_mm512_or_si512(
+            _mm512_andnot_si512(_mm512_set1_epi64(i64::MIN), _mm512_castpd_si512(a)),
+            _mm512_and_si512(_mm512_set1_epi64(i64::MIN), _mm512_castpd_si512(b))
+        )),
+        _mm256_or_pd(
+            _mm256_andnot_pd(_mm256_set1_pd(-0.0), a),
+            _mm256_and_pd(_mm256_set1_pd(-0.0), b)
+        ),
+        _mm_or_pd(
+            _mm_andnot_pd(_mm_set1_pd(-0.0), a),
+            _mm_and_pd(_mm_set1_pd(-0.0), b)
+        )
+    );
+    // The bits of both masks, of either, and of `b` without `a`.
+    op!(
+        and,
+        |a, b| bitwise(a, b, |x, y| x & y),
+        _mm512_castsi512_pd(_mm512_and_si512(
+            _mm512_castpd_si512(a),
+            _mm512_castpd_si512(b)
+        )),
+        _mm256_and_pd(a, b),
+        _mm_and_pd(a, b)
+    );
+    op!(
+        or,
+        |a, b| bitwise(a, b, |x, y| x | y),
+        _mm512_castsi512_pd(_mm512_or_si512(
+            _mm512_castpd_si512(a),
+            _mm512_castpd_si512(b)
+        )),
+        _mm256_or_pd(a, b),
+        _mm_or_pd(a, b)
+    );
+    op!(
+        andnot,
+        |a, b| bitwise(a, b, |x, y| !x & y),
+        _mm512_castsi512_pd(_mm512_andnot_si512(
+            _mm512_castpd_si512(a),
+            _mm512_castpd_si512(b)
+        )),
+        _mm256_andnot_pd(a, b),
+        _mm_andnot_pd(a, b)
+    );
+    cmp!(cmp_lt, <, _CMP_LT_OQ, _mm_cmplt_pd);
+    cmp!(cmp_le, <=, _CMP_LE_OQ, _mm_cmple_pd);
+    cmp!(cmp_gt, >, _CMP_GT_OQ, _mm_cmpgt_pd);
+    cmp!(cmp_ge, >=, _CMP_GE_OQ, _mm_cmpge_pd);
+    cmp!(cmp_eq, ==, _CMP_EQ_OQ, _mm_cmpeq_pd);
+    // `x` in the lanes of mask `m`, else `y`.
+    op!(
+        blend,
+        |m, x, y| if m.to_bits() != 0 { x } else { y },
+        _mm512_mask_blend_pd(mask8(m), y, x),
+        _mm256_blendv_pd(y, x, m),
+        _mm_or_pd(_mm_and_pd(m, x), _mm_andnot_pd(m, y))
+    );
+
+    /// Whether some lane of mask `m` is set.
+    #[inline(always)]
+    pub(crate) fn any(self, m: [f64; L]) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as in `op!`.
+        unsafe {
+            if L == 8 {
+                return mask8(_mm512_loadu_pd(m.as_ptr())) != 0;
+            }
+            if L == 4 {
+                return _mm256_movemask_pd(_mm256_loadu_pd(m.as_ptr())) != 0;
+            }
+            if L == 2 {
+                return _mm_movemask_pd(_mm_loadu_pd(m.as_ptr())) != 0;
+            }
+        }
+        m.iter().any(|v| v.to_bits() != 0)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -187,7 +321,20 @@ mod tests {
                 s.select_gt(a, b, x, y),
                 s.select_eq(a, b, x, y),
                 s.select_eq(a, a, x, y),
+                s.sqrt(a),
+                s.copysign(x, a),
+                s.cmp_lt(a, b),
+                s.cmp_le(a, b),
+                s.cmp_gt(a, b),
+                s.cmp_ge(a, b),
+                s.cmp_eq(a, b),
+                s.blend(s.cmp_lt(a, b), x, y),
+                s.and(s.cmp_le(a, b), s.cmp_ge(a, b)),
+                s.or(s.cmp_lt(a, b), s.cmp_gt(a, b)),
+                s.andnot(s.cmp_lt(a, b), s.cmp_le(a, b)),
             ];
+            let lt = s.cmp_lt(a, b);
+            assert_eq!(s.any(lt), (0..L).any(|l| a[l] < b[l]), "L={L} any, k {k}");
             for l in 0..L {
                 let want = [
                     a[l] + b[l],
@@ -199,6 +346,17 @@ mod tests {
                     if a[l] > b[l] { x[l] } else { y[l] },
                     if a[l] == b[l] { x[l] } else { y[l] },
                     if a[l].is_nan() { y[l] } else { x[l] },
+                    a[l].sqrt(),
+                    x[l].copysign(a[l]),
+                    bits(a[l] < b[l]),
+                    bits(a[l] <= b[l]),
+                    bits(a[l] > b[l]),
+                    bits(a[l] >= b[l]),
+                    bits(a[l] == b[l]),
+                    if a[l] < b[l] { x[l] } else { y[l] },
+                    bits(a[l] == b[l]),
+                    bits(a[l] < b[l] || a[l] > b[l]),
+                    bits(a[l] == b[l]),
                 ];
                 for (op, (g, w)) in got.iter().zip(want).enumerate() {
                     assert_eq!(g[l].to_bits(), w.to_bits(), "L={L} op {op} lane {l} k {k}");
@@ -236,6 +394,6 @@ mod tests {
                 n += unsafe { check4() };
             }
         }
-        assert!(n >= 9 * 36 * 5, "{n} lane results checked");
+        assert!(n >= 20 * 36 * 5, "{n} lane results checked");
     }
 }
