@@ -354,6 +354,9 @@ impl<T: Real> Derived<T> {
     #[inline(always)]
     pub fn eval(&self, s: &AxisState<T>) -> AxisRates<T> {
         let (zero, one) = (s.x.splat(0.0), s.x.splat(1.0));
+        // Friction first: its exp calls (lane by lane on the lanes) then
+        // find little else live in registers.
+        let fr = self.friction.force(s.v, s.p1, s.p2);
         let (xr_cmd, dxr_cmd_dx, voltage) = self.commanded_spool(s.x);
         // Static spool: x_r follows the command and depends on x.
         let (xr, dxr_dx) = if self.lag {
@@ -362,7 +365,6 @@ impl<T: Real> Derived<T> {
             (xr_cmd, dxr_cmd_dx)
         };
         let (fl, cap, rod) = self.chambers(s, xr);
-        let fr = self.friction.force(s.v, s.p1, s.p2);
         let (f_end, dfe_dx, dfe_dv) = self.end_stop(s.x, s.v);
 
         let force = self.area_cap * s.p1 - self.area_rod * s.p2 - fr.force + f_end;

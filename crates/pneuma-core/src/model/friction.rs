@@ -128,20 +128,23 @@ pub struct FrictionLaw<T: Real = f64> {
 /// going through its underflow path.
 ///
 /// exp is libm's ([`Real::exp`]) on the scalar path and on every lane.
+#[cfg(test)]
+fn tanh_and_slope(z: f64) -> (f64, f64) {
+    let big = z.abs() > 350.0;
+    let e = if big { 0.0 } else { (-2.0 * z.abs()).exp() };
+    tanh_from(z, big, e)
+}
+
+/// s and ds/dz of [`tanh_and_slope`] from e = exp(-2|z|), not used where
+/// `big` (|z| > 350).
 #[inline(always)]
-fn tanh_and_slope<T: Real>(z: T) -> (T, T) {
+fn tanh_from<T: Real>(z: T, big: T::Mask, e: T) -> (T, T) {
     let one = z.splat(1.0);
-    branch!(
-        T,
-        z.abs().gt(z.splat(350.0)),
-        (one.copysign(z), z.splat(0.0)),
-        {
-            let e = (z.splat(-2.0) * z.abs()).exp();
-            let q = one / (one + e);
-            let s = ((one - e) * q).copysign(z);
-            (s, z.splat(4.0) * e * q * q)
-        },
-    )
+    branch!(T, big, (one.copysign(z), z.splat(0.0)), {
+        let q = one / (one + e);
+        let s = ((one - e) * q).copysign(z);
+        (s, z.splat(4.0) * e * q * q)
+    })
 }
 
 impl FrictionLaw {
@@ -192,11 +195,27 @@ impl<T: Real> FrictionLaw<T> {
     /// `seal_opposes_motion`.
     #[inline(always)]
     pub fn force(&self, v: T, p1: T, p2: T) -> FrictionForce<T> {
-        let (s, ds_dz) = tanh_and_slope(v * self.inv_sign_velocity);
-        let ds = ds_dz * self.inv_sign_velocity;
+        let z = v * self.inv_sign_velocity;
+        let big = z.abs().gt(z.splat(350.0));
         let ratio = v.abs() * self.inv_stribeck_velocity;
         let pow = self.power.apply(ratio);
-        let decay = (-pow).exp();
+        // exp(-2|z|) of tanh_and_slope and the Stribeck decay. f64 skips the
+        // first beyond |z| = 350; the lanes take exp(0) there instead (the
+        // value is dropped) rather than exp's slow underflow path, and call
+        // exp for both in one run, so that what is live is spilled once.
+        let (e, decay) = match T::one_side(big) {
+            Some(big) => {
+                let e = if big {
+                    z.splat(0.0)
+                } else {
+                    (z.splat(-2.0) * z.abs()).exp()
+                };
+                (e, (-pow).exp())
+            }
+            None => T::exp_pair(T::select(big, z.splat(0.0), z.splat(-2.0) * z.abs()), -pow),
+        };
+        let (s, ds_dz) = tanh_from(z, big, e);
+        let ds = ds_dz * self.inv_sign_velocity;
         // d/dv of exp(-(|v|/v_s)^delta) = -delta (|v|/v_s)^(delta-1) sign(v)/v_s * decay.
         // At v = 0 the one-sided slopes differ in sign, but s(0) = 0 multiplies
         // the term, so the product's derivative is zero.

@@ -146,7 +146,9 @@ impl LaneCache {
         for (k, s) in key.iter_mut().zip(systems) {
             *k = *s as *const S as usize;
         }
-        let fresh = key == self.key && self.value.as_ref().is_some_and(|v| v.is::<T>());
+        // No early exit (a call of memcmp): the keys are a few words.
+        let diff = key.iter().zip(&self.key).fold(0, |d, (a, b)| d | (a ^ b));
+        let fresh = diff == 0 && self.value.as_ref().is_some_and(|v| v.is::<T>());
         if !fresh {
             let value = build();
             match self.value.as_mut().and_then(|v| v.downcast_mut::<T>()) {

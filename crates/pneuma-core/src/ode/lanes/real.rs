@@ -62,6 +62,11 @@ pub trait Real:
     fn powf(self, e: Self) -> Self;
     /// `f64::exp` per lane (libm; lane by lane on the lanes).
     fn exp(self) -> Self;
+    /// The exps of `a` and `b`: on the lanes, the calls of both in one run.
+    #[inline(always)]
+    fn exp_pair(a: Self, b: Self) -> (Self, Self) {
+        (a.exp(), b.exp())
+    }
     /// self < o.
     fn lt(self, o: Self) -> Self::Mask;
     /// self <= o.
@@ -332,6 +337,11 @@ impl<const L: usize> Real for Lanes<L> {
     #[inline(always)]
     fn exp(self) -> Self {
         self.with(self.v.map(f64::exp))
+    }
+    #[inline(always)]
+    fn exp_pair(a: Self, b: Self) -> (Self, Self) {
+        let [ea, eb] = [a.v, b.v].map(|v| v.map(f64::exp));
+        (a.with(ea), b.with(eb))
     }
     #[inline(always)]
     fn lt(self, o: Self) -> LaneMask<L> {
