@@ -11,9 +11,11 @@
 //! each ([`simd`]), the instruction set chosen at run time ([`Isa`]). W is inverted across
 //! the lanes when it is small (an axis), or factorised across them when
 //! every lane's J is one coupled block and quadratures (the joint model:
-//! [`block`]); any other W is factorised lane by lane. The right-hand side,
-//! the Jacobian and the interpolant are the scalar functions, called lane
-//! by lane.
+//! [`block`]); any other W is factorised lane by lane. The stages'
+//! right-hand sides go through [`OdeSystem::rhs_lanes`] for a system with
+//! [`OdeSystem::LANE_RATES`] (the axis: its rates in SIMD) on 4 or 8
+//! lanes; otherwise they, the step starts' f and Jacobian, and the
+//! interpolant are the scalar functions, called lane by lane.
 //!
 //! Every lane performs the very operations of the scalar step, in the same
 //! order (the scalar code is written component by component for this: see
@@ -36,7 +38,7 @@ use super::dense::DenseStep;
 use super::error::SolverError;
 use super::method::{StepMethod, StepStart, Trial};
 use super::options::{Method, SolverOptions, Stats};
-use super::problem::OdeSystem;
+use super::problem::{LaneCache, OdeSystem};
 use super::rosenbrock::{
     stiffly_accurate, Rodas4, Rodas4p2, Rodas5p, Rosenbrock, RosenbrockScheme,
 };
@@ -464,14 +466,19 @@ where
     let mut outcomes: Vec<Option<Result<Stats, SolverError>>> = vec![None; problems.len()];
     let mut lanes: [Option<Lane<'_, N, K, T, S>>; L] = std::array::from_fn(|_| None);
     let mut soa = Soa::<N, K, L>::new();
+    let mut cache = LaneCache::default();
     let mut queue = 0..problems.len();
     loop {
         for slot in lanes.iter_mut().filter(|s| s.is_none()) {
             *slot = next_lane(&mut queue, problems, &mut outcomes);
         }
-        if lanes.iter().all(Option::is_none) {
+        let Some(first) = lanes.iter().flatten().next() else {
             break;
-        }
+        };
+        // The systems across the lanes for `rhs_lanes` (an idle lane
+        // computes with the first busy lane's, its results ignored).
+        let systems: [&S; L] =
+            std::array::from_fn(|l| lanes[l].as_ref().map_or(first.system, |x| x.system));
         let mut ready = [false; L];
         for (l, slot) in lanes.iter_mut().enumerate() {
             let Some(lane) = slot else { continue };
@@ -495,7 +502,8 @@ where
         if !ready.contains(&true) {
             continue;
         }
-        stage_round::<N, K, T, S, L>(simd, T::TABLEAU, &mut soa, &lanes, &ready, solve);
+        let rates = simd_rates::<N, S, L>().then_some((&systems, &mut cache));
+        stage_round::<N, K, T, S, L>(simd, T::TABLEAU, &mut soa, &lanes, &ready, solve, rates);
         for (l, slot) in lanes.iter_mut().enumerate() {
             let Some(lane) = slot.as_mut().filter(|_| ready[l]) else {
                 continue;
@@ -519,6 +527,20 @@ where
         .into_iter()
         .map(|o| o.expect("every problem was integrated"))
         .collect()
+}
+
+/// Whether the stages' right-hand sides go through
+/// [`OdeSystem::rhs_lanes`]: for [`OdeSystem::LANE_RATES`] systems on 4 or
+/// 8 lanes. On SSE2's 2 the axis's SIMD rates were slower than its scalar
+/// rates lane by lane (`lanes_cpu 4`, helper, loaded VM: 313-317 µs per
+/// moving design against 305-306). The step starts keep the scalar
+/// `rhs_and_jacobian` lane by lane: f and ∂f/∂y from
+/// `rhs_and_jacobian_lanes` handed to each lane's method (as a system of
+/// known values) made the lanes slower on every instruction set (AVX2
+/// 249-251 -> 271-279 µs, AVX-512 248-249 -> 271-293).
+#[inline(always)]
+fn simd_rates<const N: usize, S: OdeSystem<N>, const L: usize>() -> bool {
+    S::LANE_RATES && L >= 4
 }
 
 /// How a round's W⁻¹ r are formed.
@@ -759,6 +781,7 @@ fn stage_round<const N: usize, const K: usize, T, S, const L: usize>(
     lanes: &[Option<Lane<'_, N, K, T, S>>; L],
     ready: &[bool; L],
     solve: Solve,
+    mut rates: Option<(&[&S; L], &mut LaneCache)>,
 ) where
     T: RosenbrockScheme<K>,
     S: OdeSystem<N>,
@@ -778,15 +801,22 @@ fn stage_round<const N: usize, const K: usize, T, S, const L: usize>(
                 }
             }
             let mut rhs = [[0.0; L]; N];
+            let mut t = [0.0; L];
             for (l, lane) in lanes.iter().enumerate() {
                 let Some(lane) = lane.as_ref().filter(|_| ready[l]) else {
                     continue;
                 };
-                let y = Soa::<N, K, L>::gather(&yi, l);
-                let r = lane.system.rhs(lane.t + tab.nodes[i] * lane.h, &y);
-                for c in 0..N {
-                    rhs[c][l] = r[c];
+                t[l] = lane.t + tab.nodes[i] * lane.h;
+                if rates.is_none() {
+                    let y = Soa::<N, K, L>::gather(&yi, l);
+                    let r = lane.system.rhs(t[l], &y);
+                    for c in 0..N {
+                        rhs[c][l] = r[c];
+                    }
                 }
+            }
+            if let Some((systems, cache)) = rates.as_mut() {
+                rhs = S::rhs_lanes(simd, systems, cache, &t, &yi);
             }
             if i == K - 1 {
                 soa.y_last = yi;

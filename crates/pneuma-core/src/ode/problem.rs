@@ -48,9 +48,9 @@ pub trait OdeSystem<const N: usize> {
 
     /// The system evaluates many problems at once in SIMD
     /// ([`OdeSystem::rhs_lanes`] and [`OdeSystem::rhs_and_jacobian_lanes`]
-    /// overridden): [`integrate_lanes`](super::integrate_lanes) then calls
-    /// them for its stages and step starts. False (the default): the lanes
-    /// call the scalar functions lane by lane.
+    /// overridden): [`integrate_lanes`](super::integrate_lanes) then forms
+    /// its stages' right-hand sides with `rhs_lanes` on 4 or 8 lanes. False
+    /// (the default): the lanes call the scalar functions lane by lane.
     const LANE_RATES: bool = false;
 
     /// f of `systems[l]` at (t[l], lane l of `y`) for every lane at once,
@@ -82,7 +82,10 @@ pub trait OdeSystem<const N: usize> {
     }
 
     /// f and ∂f/∂y (`[row][column][lane]`) of every lane at once, as
-    /// [`OdeSystem::rhs_lanes`] for [`OdeSystem::rhs_and_jacobian`].
+    /// [`OdeSystem::rhs_lanes`] for [`OdeSystem::rhs_and_jacobian`]. The
+    /// lanes' step starts do not call it yet: handing its results to each
+    /// lane's method measured slower than the scalar calls (see
+    /// `ode::lanes::simd_rates`).
     #[inline(always)]
     #[allow(clippy::type_complexity)]
     fn rhs_and_jacobian_lanes<const L: usize>(
