@@ -355,7 +355,7 @@ mod tests {
                     bits(a[l] == b[l]),
                     if a[l] < b[l] { x[l] } else { y[l] },
                     bits(a[l] == b[l]),
-                    bits(a[l] < b[l] || a[l] > b[l]),
+                    bits((a[l] < b[l]) | (a[l] > b[l])), // not `!=`: false with a NaN
                     bits(a[l] == b[l]),
                 ];
                 for (op, (g, w)) in got.iter().zip(want).enumerate() {
