@@ -1,37 +1,9 @@
-//! [`Simd`] operations the step end needs besides those of `simd.rs`.
-
-#[cfg(target_arch = "x86_64")]
-use std::arch::x86_64::*;
+//! [`Simd`] operations the step end needs besides those of `simd.rs`
+//! (its square root is `simd.rs`'s).
 
 use super::simd::Simd;
 
 impl<const L: usize> Simd<L> {
-    /// The correctly rounded square root of each lane (IEEE, as
-    /// `f64::sqrt`).
-    #[inline(always)]
-    pub(super) fn sqrt(self, a: [f64; L]) -> [f64; L] {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: `self` proves the CPU has the instruction set of L lanes
-        // (SSE2 is every x86-64's); the loads and stores are of [f64; L]
-        // arrays of exactly the register's width.
-        unsafe {
-            let mut o = [0.0; L];
-            if L == 8 {
-                _mm512_storeu_pd(o.as_mut_ptr(), _mm512_sqrt_pd(_mm512_loadu_pd(a.as_ptr())));
-                return o;
-            }
-            if L == 4 {
-                _mm256_storeu_pd(o.as_mut_ptr(), _mm256_sqrt_pd(_mm256_loadu_pd(a.as_ptr())));
-                return o;
-            }
-            if L == 2 {
-                _mm_storeu_pd(o.as_mut_ptr(), _mm_sqrt_pd(_mm_loadu_pd(a.as_ptr())));
-                return o;
-            }
-        }
-        a.map(f64::sqrt)
-    }
-
     /// `a.max(b)` in each lane where `a` is not NaN (where `b` is, `a`);
     /// of +0 and −0, `a`, where `f64::max` may give either.
     #[inline(always)]
