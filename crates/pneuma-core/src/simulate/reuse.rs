@@ -11,6 +11,7 @@
 //! thread, so a reused outcome is the same bits as a fresh one.
 
 use super::split::{AxisJob, AxisOutcome};
+use crate::metrics::AxisRecord;
 use super::SimulationError;
 use crate::params::Params;
 use std::cell::RefCell;
@@ -64,6 +65,16 @@ struct Entries {
 /// A look-up position that never comes.
 const NEVER: u32 = u32::MAX;
 
+/// An entry whose next look-up is more than this many look-ups away is
+/// kept with its steps packed ([`AxisSteps::packed`](crate::metrics::AxisSteps::packed):
+/// ~0.6 of the bytes, read back at each hit for a few more operations a
+/// step), and so is every entry of a cache without a plan. On the 3^8 grid
+/// in a sweep's order the 243 B axes, held from one 729-run block to the
+/// next (each looked up again ~500 look-ups later, in the job of another
+/// A axis), are packed, and the A axis of a job, looked up by each of
+/// its runs in turn (every second look-up), is not.
+const PACK_BEYOND: u32 = 256;
+
 /// The order of the look-ups a sweep will make, known before it starts:
 /// for each look-up (A then B of each simulation, in run order) the
 /// position of the next look-up of the same key, and for each key (by its
@@ -75,6 +86,8 @@ const NEVER: u32 = u32::MAX;
 struct Plan {
     next: Vec<u32>,
     coming: HashMap<u64, u32>,
+    /// The position of the latest look-up (of the workers together).
+    now: u32,
 }
 
 impl Plan {
@@ -96,7 +109,11 @@ impl Plan {
         }
         next.shrink_to_fit();
         coming.shrink_to_fit();
-        Plan { next, coming }
+        Plan {
+            next,
+            coming,
+            now: 0,
+        }
     }
 
     /// Counts a look-up of `key`, and gives the position of its next one.
@@ -104,6 +121,7 @@ impl Plan {
         let Some(at) = self.coming.get_mut(&key_hash(key)) else {
             return NEVER;
         };
+        self.now = *at;
         if let Some(&after) = self.next.get(*at as usize) {
             *at = after;
         }
@@ -113,6 +131,12 @@ impl Plan {
     /// The position of the next look-up of `key` still to come.
     fn next_use(&self, key: &[u8]) -> u32 {
         self.coming.get(&key_hash(key)).copied().unwrap_or(NEVER)
+    }
+
+    /// Whether the next look-up of `key` is far enough away for its entry
+    /// to be kept packed (see [`PACK_BEYOND`]).
+    fn waits_long(&self, key: &[u8]) -> bool {
+        self.next_use(key).saturating_sub(self.now) > PACK_BEYOND
     }
 }
 
@@ -271,6 +295,18 @@ impl AxisCache {
     /// evicting entries beyond the budget (see [`AxisCache`]).
     pub(super) fn store(&self, key: Vec<u8>, outcome: &Arc<AxisOutcome>) {
         self.misses.fetch_add(1, Ordering::Relaxed);
+        let pack = self.lock().plan.as_ref().is_none_or(|p| p.waits_long(&key));
+        let outcome = &match &outcome.record.positions {
+            // Packed outside the lock; the caller keeps the plain steps.
+            Some(steps) if pack => Arc::new(AxisOutcome {
+                record: AxisRecord {
+                    positions: Some(steps.packed()),
+                    ..outcome.record
+                },
+                stats: outcome.stats,
+            }),
+            _ => Arc::clone(outcome),
+        };
         let bytes = entry_bytes(&key, outcome);
         if bytes > self.budget {
             return;
