@@ -2,8 +2,9 @@
 //! its bits (no text), integers and lengths in bincode's variable-length
 //! form. Packed chunks travel this way from a worker ([`crate::chunks`]),
 //! and a reordered sweep keeps a record that waits for its turn this way
-//! ([`crate::runner`]): about 190 bytes for a run of one simulation,
-//! against about 500 in a [`RunRecord`]'s allocations.
+//! ([`crate::runner`]): about 125 bytes for a run of one simulation,
+//! against about 500 in a [`RunRecord`]'s allocations (the metrics:
+//! [`pack_metrics`]).
 
 use crate::chunks::ChunkError;
 use crate::runner::{RunRecord, SimRecord};
@@ -15,7 +16,8 @@ use std::borrow::Cow;
 #[derive(Serialize, Deserialize)]
 struct PackedSim<'a> {
     condition: u64,
-    metrics: Cow<'a, [Option<f64>]>,
+    /// [`pack_metrics`] of the metrics.
+    metrics: Cow<'a, [u8]>,
     counters: [u64; 3],
     /// 0 ok, 1 not settled, 2 failed, 3 failed on the wall clock.
     status: u8,
@@ -34,7 +36,7 @@ impl<'a> PackedSim<'a> {
         };
         PackedSim {
             condition: sim.condition as u64,
-            metrics: Cow::Borrowed(&sim.metrics),
+            metrics: Cow::Owned(pack_metrics(&sim.metrics)),
             counters: sim.counters,
             status,
             reason: Cow::Borrowed(reason),
@@ -53,20 +55,103 @@ impl<'a> PackedSim<'a> {
             3 => kind(FailureKind::WallClock),
             s => return Err(ChunkError::BadPack(format!("status code {s}"))),
         };
-        if self.metrics.len() != pneuma_core::METRICS.len() {
+        let metrics = unpack_metrics(&self.metrics)?;
+        if metrics.len() != pneuma_core::METRICS.len() {
             return Err(ChunkError::BadPack(format!(
                 "{} metrics, this build has {}",
-                self.metrics.len(),
+                metrics.len(),
                 pneuma_core::METRICS.len()
             )));
         }
         Ok(SimRecord {
             condition: self.condition as usize,
-            metrics: self.metrics.into_owned(),
+            metrics,
             counters: self.counters,
             status,
         })
     }
+}
+
+/// What a metric's nibble says of its value (see [`pack_metrics`]).
+mod tag {
+    pub const NONE: u8 = 0;
+    /// The same bits as the metric before it.
+    pub const SAME: u8 = 1;
+    /// +0.0.
+    pub const ZERO: u8 = 2;
+    /// 1.0.
+    pub const ONE: u8 = 3;
+    /// Its eight bytes follow.
+    pub const VALUE: u8 = 4;
+}
+
+/// `metrics` in fewer bytes, read back bit for bit: their number (a
+/// byte or three), a nibble a metric, then the eight bytes of those that
+/// are neither missing, nor a flag's 0 or 1, nor the same bits as the
+/// metric before them (a shown value beside its `_raw` one): about 115
+/// bytes for [`pneuma_core::METRICS`]'s 20 instead of 180.
+fn pack_metrics(metrics: &[Option<f64>]) -> Vec<u8> {
+    let n = metrics.len();
+    let mut out = Vec::with_capacity(3 + n.div_ceil(2) + 8 * n);
+    let mut count = Vec::new();
+    bincode::Options::serialize_into(encoding(), &mut count, &(n as u64))
+        .expect("a count packs into memory");
+    out.extend_from_slice(&count);
+    let head = out.len();
+    out.resize(head + n.div_ceil(2), 0);
+    let mut before = None;
+    for (i, m) in metrics.iter().enumerate() {
+        let bits = m.map(f64::to_bits);
+        let t = match bits {
+            None => tag::NONE,
+            Some(b) if Some(b) == before => tag::SAME,
+            Some(b) if b == 0.0f64.to_bits() => tag::ZERO,
+            Some(b) if b == 1.0f64.to_bits() => tag::ONE,
+            Some(b) => {
+                out.extend_from_slice(&b.to_le_bytes());
+                tag::VALUE
+            }
+        };
+        out[head + i / 2] |= t << (4 * (i % 2));
+        before = bits;
+    }
+    out
+}
+
+/// The metrics [`pack_metrics`] packed.
+fn unpack_metrics(bytes: &[u8]) -> Result<Vec<Option<f64>>, ChunkError> {
+    let bad = |what: &str| ChunkError::BadPack(format!("metrics: {what}"));
+    let mut rest = bytes;
+    let n: u64 = bincode::Options::deserialize_from(encoding(), &mut rest)
+        .map_err(|e| bad(&e.to_string()))?;
+    let n = usize::try_from(n).map_err(|_| bad("count"))?;
+    let (tags, mut values) = rest
+        .split_at_checked(n.div_ceil(2))
+        .ok_or_else(|| bad("cut short"))?;
+    let mut metrics = Vec::with_capacity(n);
+    let mut before: Option<f64> = None;
+    for i in 0..n {
+        let m = match (tags[i / 2] >> (4 * (i % 2))) & 0xf {
+            tag::NONE => None,
+            tag::SAME => Some(before.ok_or_else(|| bad("a repeat of nothing"))?),
+            tag::ZERO => Some(0.0),
+            tag::ONE => Some(1.0),
+            tag::VALUE => {
+                let (eight, after) = values
+                    .split_first_chunk::<8>()
+                    .ok_or_else(|| bad("cut short"))?;
+                values = after;
+                Some(f64::from_bits(u64::from_le_bytes(*eight)))
+            }
+            t => return Err(bad(&format!("tag {t}"))),
+        };
+        metrics.push(m);
+        before = m;
+    }
+    if !values.is_empty() {
+        return Err(bad("bytes left over"));
+    }
+    Ok(metrics)
 }
 
 /// bincode with variable-length integers: run numbers, lengths, counters
@@ -102,6 +187,38 @@ pub(crate) fn unpack_from(rest: &mut &[u8]) -> Result<RunRecord, ChunkError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn metrics_pack_in_fewer_bytes_and_read_back_bit_for_bit() {
+        let odd = [
+            None,
+            Some(0.0),
+            Some(0.0),
+            Some(-0.0),
+            Some(1.0),
+            Some(1.0),
+            None,
+            None,
+            Some(f64::NAN),
+            Some(f64::NAN),
+            Some(-f64::NAN),
+            Some(f64::INFINITY),
+            Some(2.5e-300),
+            Some(2.5e-300),
+        ];
+        let bits = |m: &[Option<f64>]| m.iter().map(|v| v.map(f64::to_bits)).collect::<Vec<_>>();
+        for metrics in [&odd[..], &odd[..13], &[], &[Some(3.0); 300]] {
+            let packed = pack_metrics(metrics);
+            let back = unpack_metrics(&packed).unwrap();
+            assert_eq!(bits(&back), bits(metrics));
+        }
+        // 14 values: 1 count byte, 7 of nibbles, 5 values of 8 bytes.
+        assert_eq!(pack_metrics(&odd).len(), 1 + 7 + 5 * 8);
+        // Cut short, or with bytes left over, it is refused.
+        let packed = pack_metrics(&odd);
+        assert!(unpack_metrics(&packed[..packed.len() - 1]).is_err());
+        assert!(unpack_metrics(&[packed.as_slice(), &[0]].concat()).is_err());
+    }
 
     #[test]
     fn every_status_packs_and_reads_back() {
