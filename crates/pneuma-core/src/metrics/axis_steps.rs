@@ -46,6 +46,30 @@ impl PartialEq for AxisSteps {
     }
 }
 
+/// The steps of [`AxisSteps::by_form`], by the form they are held in.
+pub enum ByForm<P, Q> {
+    /// Plain steps.
+    Plain(P),
+    /// [`Packed`](AxisSteps::packed) steps.
+    Packed(Q),
+}
+
+/// The steps after (t0, x0) whose links are `links`.
+#[inline]
+fn chained(
+    mut t0: f64,
+    mut x0: f64,
+    links: impl Iterator<Item = Link>,
+) -> impl Iterator<Item = DenseStep<1>> {
+    links.map(move |l| {
+        let [a1, a2, a3, a4] = l.higher;
+        let coeffs = [x0, a1, a2, a3, a4].map(|a| SVector::from([a]));
+        let s = DenseStep::new(t0, l.t1, coeffs, SVector::from([l.x1]));
+        (t0, x0) = (l.t1, l.x1);
+        s
+    })
+}
+
 /// The links of [`AxisSteps::iter`], from either form.
 enum LinkIter<'a> {
     Plain(std::slice::Iter<'a, Link>),
@@ -121,20 +145,33 @@ impl AxisSteps {
 
     /// The steps, in order, each the same bits as the step pushed.
     pub fn iter(&self) -> impl Iterator<Item = DenseStep<1>> + '_ {
-        let (mut t0, mut x0) = (self.t0, self.x0);
         let links = match &self.links {
             Links::Plain(links) => LinkIter::Plain(links.iter()),
             Links::Packed { len, bytes } => {
-                LinkIter::Packed(packed::Unpack::new(t0, x0, *len, bytes))
+                LinkIter::Packed(packed::Unpack::new(self.t0, self.x0, *len, bytes))
             }
         };
-        links.map(move |l| {
-            let [a1, a2, a3, a4] = l.higher;
-            let coeffs = [x0, a1, a2, a3, a4].map(|a| SVector::from([a]));
-            let s = DenseStep::new(t0, l.t1, coeffs, SVector::from([l.x1]));
-            (t0, x0) = (l.t1, l.x1);
-            s
-        })
+        chained(self.t0, self.x0, links)
+    }
+
+    /// [`iter`](Self::iter) as an iterator of the form the steps are held
+    /// in: a loop over the steps of two axes, matched on both forms, is
+    /// compiled for each pair, and over plain steps it is the loop over a
+    /// slice (through [`iter`](Self::iter), the choice of form on every
+    /// step kept the merge of two axes from being inlined: 15 % more time
+    /// on the 6,561 grid).
+    pub fn by_form(
+        &self,
+    ) -> ByForm<impl Iterator<Item = DenseStep<1>> + '_, impl Iterator<Item = DenseStep<1>> + '_>
+    {
+        match &self.links {
+            Links::Plain(links) => ByForm::Plain(chained(self.t0, self.x0, links.iter().copied())),
+            Links::Packed { len, bytes } => ByForm::Packed(chained(
+                self.t0,
+                self.x0,
+                packed::Unpack::new(self.t0, self.x0, *len, bytes),
+            )),
+        }
     }
 
     /// The same steps in an allocation of their exact size, for steps a

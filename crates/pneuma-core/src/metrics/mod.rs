@@ -18,7 +18,7 @@ mod range;
 mod signal;
 mod x_step;
 
-pub use axis_steps::AxisSteps;
+pub use axis_steps::{AxisSteps, ByForm};
 use range::RangeTracker;
 use signal::{bisect, sample_time, Signal, SAMPLES_PER_STEP};
 pub use x_step::merged_step;
@@ -647,14 +647,21 @@ pub fn axis_position_of<const M: usize>(s: &DenseStep<M>) -> DenseStep<1> {
 /// merged steps are taken one at a time ([`Replay::observe`], the per-step
 /// code of the joint path's one-pass route) and never stored.
 pub fn metrics_of_axes(a: &AxisRecord, b: &AxisRecord, spec: &MetricSpec) -> Finished {
+    use axis_steps::ByForm::{Packed, Plain};
     let x = XRange::Tracking(RangeTracker::new(X_KEPT));
     let mut replay = Replay::new(spec, a.summary, b.summary, x);
     let (Some(pa), Some(pb)) = (&a.positions, &b.positions) else {
         return Finished::Replay(Box::new(replay));
     };
-    for_each_common_interval(pa.iter(), pb.iter(), |s0, s1, sa, sb| {
-        replay.observe_axes(s0, s1, sa, sb);
-    });
+    let observe = |s0, s1, sa: &DenseStep<1>, sb: &DenseStep<1>| replay.observe_axes(s0, s1, sa, sb);
+    // Matched on the steps' forms: each pair is its own loop (see
+    // `AxisSteps::by_form`).
+    match (pa.by_form(), pb.by_form()) {
+        (Plain(a), Plain(b)) => for_each_common_interval(a, b, observe),
+        (Plain(a), Packed(b)) => for_each_common_interval(a, b, observe),
+        (Packed(a), Plain(b)) => for_each_common_interval(a, b, observe),
+        (Packed(a), Packed(b)) => for_each_common_interval(a, b, observe),
+    }
     Finished::Metrics(replay.finish())
 }
 
