@@ -10,6 +10,8 @@
 //! derivation. Two runs with equal keys integrate the same steps on any
 //! thread, so a reused outcome is the same bits as a fresh one.
 
+mod keys;
+
 use super::split::{AxisJob, AxisOutcome};
 use crate::metrics::AxisRecord;
 use super::SimulationError;
@@ -25,6 +27,8 @@ thread_local! {
     /// place, so a look-up allocates nothing once the buffer has grown to a
     /// key's size; only a miss copies it into the map.
     static KEY: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
+    /// Each worker's buffer for that key's code ([`keys`]), the map's key.
+    static CODE: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
 }
 
 /// Default byte budget of a sweep's [`AxisCache`]: 2 MiB, about 80 axis
@@ -116,9 +120,10 @@ impl Plan {
         }
     }
 
-    /// Counts a look-up of `key`, and gives the position of its next one.
-    fn look_up(&mut self, key: &[u8]) -> u32 {
-        let Some(at) = self.coming.get_mut(&key_hash(key)) else {
+    /// Counts a look-up of the key of hash `h`, and gives the position of
+    /// its next one.
+    fn look_up(&mut self, h: u64) -> u32 {
+        let Some(at) = self.coming.get_mut(&h) else {
             return NEVER;
         };
         self.now = *at;
@@ -128,15 +133,16 @@ impl Plan {
         *at
     }
 
-    /// The position of the next look-up of `key` still to come.
-    fn next_use(&self, key: &[u8]) -> u32 {
-        self.coming.get(&key_hash(key)).copied().unwrap_or(NEVER)
+    /// The position of the next look-up still to come of the key of hash
+    /// `h` (None: a key not known).
+    fn next_use(&self, h: Option<u64>) -> u32 {
+        h.and_then(|h| self.coming.get(&h)).copied().unwrap_or(NEVER)
     }
 
-    /// Whether the next look-up of `key` is far enough away for its entry
-    /// to be kept packed (see [`PACK_BEYOND`]).
-    fn waits_long(&self, key: &[u8]) -> bool {
-        self.next_use(key).saturating_sub(self.now) > PACK_BEYOND
+    /// Whether the next look-up of the key of hash `h` is far enough away
+    /// for its entry to be kept packed (see [`PACK_BEYOND`]).
+    fn waits_long(&self, h: Option<u64>) -> bool {
+        self.next_use(h).saturating_sub(self.now) > PACK_BEYOND
     }
 }
 
@@ -200,6 +206,8 @@ fn make_room(e: &mut Entries, bytes: usize, next: u32, budget: usize) -> bool {
 /// - [`new`](Self::new): the least recently used entry goes.
 pub struct AxisCache {
     entries: Mutex<Entries>,
+    /// The references the map's keys are coded by.
+    keys: keys::KeyCoder,
     budget: usize,
     hits: AtomicU64,
     misses: AtomicU64,
@@ -209,7 +217,8 @@ pub struct AxisCache {
 pub(super) enum Lookup {
     /// The stored outcome (a hit).
     Found(Arc<AxisOutcome>),
-    /// Not stored: the job's key, to [`AxisCache::store`] its outcome under.
+    /// Not stored: the job's key (its code), to [`AxisCache::store`] its
+    /// outcome under.
     Missing(Vec<u8>),
     /// The job could not be serialised: it is never cached.
     Unkeyed,
@@ -236,6 +245,7 @@ impl AxisCache {
                 bytes: 0,
                 plan,
             }),
+            keys: keys::KeyCoder::default(),
             budget: usize::try_from(budget).unwrap_or(usize::MAX),
             hits: AtomicU64::new(0),
             misses: AtomicU64::new(0),
@@ -265,37 +275,47 @@ impl AxisCache {
     /// allocates nothing); a hit is counted here, a miss by
     /// [`store`](Self::store).
     pub(super) fn find(&self, job: &AxisJob) -> Lookup {
-        KEY.with_borrow_mut(|key| {
-            key.clear();
-            if bincode::serialize_into(&mut *key, job).is_err() {
+        KEY.with_borrow_mut(|raw| {
+            raw.clear();
+            if bincode::serialize_into(&mut *raw, job).is_err() {
                 return Lookup::Unkeyed;
             }
-            let mut e = self.lock();
-            let next = e.plan.as_mut().map(|p| p.look_up(key));
-            let Some(found) = e.map.get_mut(key.as_slice()) else {
-                return Lookup::Missing(key.clone());
-            };
-            self.hits.fetch_add(1, Ordering::Relaxed);
-            let outcome = Arc::clone(&found.outcome);
-            match next {
-                // Its last use: the entry goes now.
-                Some(NEVER) => {
-                    if let Some((k, old)) = e.map.pop_entry(key.as_slice()) {
-                        e.bytes -= entry_bytes(&k, &old.outcome);
-                    }
-                }
-                Some(next) => found.next = next,
-                None => {}
-            }
-            Lookup::Found(outcome)
+            let h = key_hash(raw);
+            CODE.with_borrow_mut(|key| {
+                self.keys.code(raw, key);
+                self.find_coded(key, h)
+            })
         })
+    }
+
+    /// [`find`](Self::find) of the key coded `key`, of hash `h`.
+    fn find_coded(&self, key: &[u8], h: u64) -> Lookup {
+        let mut e = self.lock();
+        let next = e.plan.as_mut().map(|p| p.look_up(h));
+        let Some(found) = e.map.get_mut(key) else {
+            return Lookup::Missing(key.to_vec());
+        };
+        self.hits.fetch_add(1, Ordering::Relaxed);
+        let outcome = Arc::clone(&found.outcome);
+        match next {
+            // Its last use: the entry goes now.
+            Some(NEVER) => {
+                if let Some((k, old)) = e.map.pop_entry(key) {
+                    e.bytes -= entry_bytes(&k, &old.outcome);
+                }
+            }
+            Some(next) => found.next = next,
+            None => {}
+        }
+        Lookup::Found(outcome)
     }
 
     /// Keeps `outcome`, integrated after [`find`](Self::find) missed `key`,
     /// evicting entries beyond the budget (see [`AxisCache`]).
     pub(super) fn store(&self, key: Vec<u8>, outcome: &Arc<AxisOutcome>) {
         self.misses.fetch_add(1, Ordering::Relaxed);
-        let pack = self.lock().plan.as_ref().is_none_or(|p| p.waits_long(&key));
+        let h = self.keys.decode(&key).map(|raw| key_hash(&raw));
+        let pack = self.lock().plan.as_ref().is_none_or(|p| p.waits_long(h));
         let outcome = &match &outcome.record.positions {
             // Packed outside the lock; the caller keeps the plain steps.
             Some(steps) if pack => Arc::new(AxisOutcome {
@@ -313,7 +333,7 @@ impl AxisCache {
         }
         let mut e = self.lock();
         let e = &mut *e;
-        let next = e.plan.as_ref().map_or(NEVER, |p| p.next_use(&key));
+        let next = e.plan.as_ref().map_or(NEVER, |p| p.next_use(h));
         if e.plan.is_some() && !make_room(e, bytes, next, self.budget) {
             return;
         }
