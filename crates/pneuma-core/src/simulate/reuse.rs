@@ -8,7 +8,10 @@
 //! serialised field by field with every `f64` as its exact bits (bincode),
 //! so a field added to the job or to the model is in the key by
 //! derivation. Two runs with equal keys integrate the same steps on any
-//! thread, so a reused outcome is the same bits as a fresh one.
+//! thread, so a reused outcome is the same bits as a fresh one. The map
+//! holds each key as its difference from a reference key ([`keys`]), and
+//! the steps of an entry that waits long packed ([`PACK_BEYOND`]): both
+//! read back exactly.
 
 mod keys;
 
@@ -35,11 +38,11 @@ thread_local! {
 /// runs of 500 steps (48 bytes a step, [`AxisSteps`](crate::metrics::AxisSteps))
 /// or 550 of 50. On the 3^8 grid, planned, on one thread, it holds every
 /// axis run until its last use, so it integrates the 486 distinct ones:
-/// in run order at most 1.6 MB in 270 entries (the 243 B axes, which come
+/// in run order at most 1.5 MB in 270 entries (the 243 B axes, which come
 /// back every 729 runs, and the 27 A axes of the current P1 x P2 block;
-/// 1 MiB integrates 1,232, 768 KiB 1,881), in a sweep's order (one A axis
-/// at a time, `pneuma_doe::order`) at most 0.67 MB in 243 (1 MiB still
-/// integrates 486; `examples/reuse_budget.rs`).
+/// 512 KiB integrates 2,911), in a sweep's order (one A axis at a time,
+/// `pneuma_doe::order`) at most 0.40 MB in 243, the B axes packed (512 KiB
+/// still integrates 486; `examples/reuse_budget.rs`).
 pub const DEFAULT_REUSE_BUDGET: u64 = 2 << 20;
 
 /// Bytes an entry costs besides its kept steps: key, summary, counters,
