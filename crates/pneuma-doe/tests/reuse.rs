@@ -99,8 +99,9 @@ fn a_small_cache_evicts_and_still_gives_the_same_records() {
     assert!(lanes == full);
     assert_eq!(misses, 54, "{misses} misses on the lanes");
     assert!(hits <= 2 * 729 - 54, "{hits} hits on the lanes");
-    // 100 kB holds a few axis runs: many are integrated again.
-    let (small, (_, misses)) = records(&study, Some(100_000), 2);
+    // 50 kB holds a few axis runs (packed, as every entry of a cache
+    // without a plan): many are integrated again.
+    let (small, (_, misses)) = records(&study, Some(50_000), 2);
     assert!(small == full);
     assert!(misses > 200, "{misses} misses");
 }

@@ -72,8 +72,8 @@ struct Entries {
 /// A look-up position that never comes.
 const NEVER: u32 = u32::MAX;
 
-/// An entry whose next look-up is more than this many look-ups away is
-/// kept with its steps packed ([`AxisSteps::packed`](crate::metrics::AxisSteps::packed):
+/// An entry whose next look-up is more than this many look-ups away, or
+/// that would not fit in the budget as it is, is kept with its steps packed ([`AxisSteps::packed`](crate::metrics::AxisSteps::packed):
 /// ~0.6 of the bytes, read back at each hit for a few more operations a
 /// step), and so is every entry of a cache without a plan. On the 3^8 grid
 /// in a sweep's order the 243 B axes, held from one 729-run block to the
@@ -318,7 +318,11 @@ impl AxisCache {
     pub(super) fn store(&self, key: Vec<u8>, outcome: &Arc<AxisOutcome>) {
         self.misses.fetch_add(1, Ordering::Relaxed);
         let h = self.keys.decode(&key).map(|raw| key_hash(&raw));
-        let pack = self.lock().plan.as_ref().is_none_or(|p| p.waits_long(h));
+        let pack = {
+            let e = self.lock();
+            let short = e.bytes + entry_bytes(&key, outcome) > self.budget;
+            short || e.plan.as_ref().is_none_or(|p| p.waits_long(h))
+        };
         let outcome = &match &outcome.record.positions {
             // Packed outside the lock; the caller keeps the plain steps.
             Some(steps) if pack => Arc::new(AxisOutcome {
