@@ -191,7 +191,7 @@ impl AxisSteps {
     }
 
     /// The same steps packed exactly in fewer bytes (about 28 a step on
-    /// the 3^8 grid's axes instead of 48; see [`packed`]), for steps kept
+    /// the 3^8 grid's axes instead of 48; see `axis_steps/packed.rs`), for steps kept
     /// for long: reading them back costs a few more operations a step.
     /// Packed steps take no more pushes.
     pub fn packed(&self) -> Self {
@@ -230,7 +230,13 @@ mod tests {
     fn assert_same_bits(kept: &AxisSteps, want: &[DenseStep<1>]) {
         let bits = |s: &DenseStep<1>| {
             let c = s.coefficients().map(|c| c[0].to_bits());
-            (s.t0().to_bits(), s.t1().to_bits(), s.h().to_bits(), c, s.y1()[0].to_bits())
+            (
+                s.t0().to_bits(),
+                s.t1().to_bits(),
+                s.h().to_bits(),
+                c,
+                s.y1()[0].to_bits(),
+            )
         };
         assert_eq!(kept.len(), want.len());
         for (k, (g, w)) in kept.iter().zip(want).enumerate() {
@@ -304,7 +310,11 @@ mod tests {
             assert_eq!(more.len(), want.len());
             if name == "smooth" {
                 let plain = kept.exact().bytes();
-                assert!(packed.bytes() * 10 < plain * 7, "{} of {plain} bytes", packed.bytes());
+                assert!(
+                    packed.bytes() * 10 < plain * 7,
+                    "{} of {plain} bytes",
+                    packed.bytes()
+                );
             }
         }
         assert!(AxisSteps::new().packed().iter().next().is_none());

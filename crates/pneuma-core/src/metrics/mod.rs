@@ -653,7 +653,8 @@ pub fn metrics_of_axes(a: &AxisRecord, b: &AxisRecord, spec: &MetricSpec) -> Fin
     let (Some(pa), Some(pb)) = (&a.positions, &b.positions) else {
         return Finished::Replay(Box::new(replay));
     };
-    let observe = |s0, s1, sa: &DenseStep<1>, sb: &DenseStep<1>| replay.observe_axes(s0, s1, sa, sb);
+    let observe =
+        |s0, s1, sa: &DenseStep<1>, sb: &DenseStep<1>| replay.observe_axes(s0, s1, sa, sb);
     // Matched on the steps' forms: each pair is its own loop (see
     // `AxisSteps::by_form`).
     match (pa.by_form(), pb.by_form()) {

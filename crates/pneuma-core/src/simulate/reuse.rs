@@ -16,8 +16,8 @@
 mod keys;
 
 use super::split::{AxisJob, AxisOutcome};
-use crate::metrics::AxisRecord;
 use super::SimulationError;
+use crate::metrics::AxisRecord;
 use crate::params::Params;
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -73,9 +73,10 @@ struct Entries {
 const NEVER: u32 = u32::MAX;
 
 /// An entry whose next look-up is more than this many look-ups away, or
-/// that would not fit in the budget as it is, is kept with its steps packed ([`AxisSteps::packed`](crate::metrics::AxisSteps::packed):
-/// ~0.6 of the bytes, read back at each hit for a few more operations a
-/// step), and so is every entry of a cache without a plan. On the 3^8 grid
+/// that would not fit in the budget as it is, is kept with its steps
+/// packed ([`AxisSteps::packed`](crate::metrics::AxisSteps::packed): ~0.6
+/// of the bytes, read back at each hit for a few more operations a step),
+/// and so is every entry of a cache without a plan. On the 3^8 grid
 /// in a sweep's order the 243 B axes, held from one 729-run block to the
 /// next (each looked up again ~500 look-ups later, in the job of another
 /// A axis), are packed, and the A axis of a job, looked up by each of
@@ -139,7 +140,9 @@ impl Plan {
     /// The position of the next look-up still to come of the key of hash
     /// `h` (None: a key not known).
     fn next_use(&self, h: Option<u64>) -> u32 {
-        h.and_then(|h| self.coming.get(&h)).copied().unwrap_or(NEVER)
+        h.and_then(|h| self.coming.get(&h))
+            .copied()
+            .unwrap_or(NEVER)
     }
 
     /// Whether the next look-up of the key of hash `h` is far enough away

@@ -155,7 +155,9 @@ impl<'a> Unpack<'a> {
     fn take(&mut self, n: usize) -> u64 {
         let v = match self.bytes.first_chunk::<8>() {
             // Eight bytes at hand: one load, masked.
-            Some(eight) => u64::from_le_bytes(*eight) & u64::MAX.checked_shr(64 - 8 * n as u32).unwrap_or(0),
+            Some(eight) => {
+                u64::from_le_bytes(*eight) & u64::MAX.checked_shr(64 - 8 * n as u32).unwrap_or(0)
+            }
             None => {
                 let mut eight = [0u8; 8];
                 eight[..n].copy_from_slice(&self.bytes[..n]);

@@ -63,7 +63,12 @@ impl KeyCoder {
             let start = key.len();
             key.extend((start..start + usize::from(zeros)).map(|k| at(reference, k)));
             let start = key.len();
-            key.extend(bytes.iter().enumerate().map(|(k, b)| b ^ at(reference, start + k)));
+            key.extend(
+                bytes
+                    .iter()
+                    .enumerate()
+                    .map(|(k, b)| b ^ at(reference, start + k)),
+            );
         }
         (rest.is_empty() && key.len() == len).then_some(key)
     }
@@ -136,7 +141,11 @@ mod tests {
         let other: Vec<u8> = (0..288u32).map(|k| (k * 91 % 241 + 3) as u8).collect();
         let mut keys = vec![base.clone(), other.clone(), Vec::new(), vec![0; 600]];
         for k in 0..40 {
-            let mut near = if k % 2 == 0 { base.clone() } else { other.clone() };
+            let mut near = if k % 2 == 0 {
+                base.clone()
+            } else {
+                other.clone()
+            };
             near[(k * 7) % 288] ^= 0x5a;
             near[(k * 13 + 100) % 288] = 0;
             keys.push(near);
