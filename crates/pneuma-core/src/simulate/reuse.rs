@@ -8,10 +8,16 @@
 //! serialised field by field with every `f64` as its exact bits (bincode),
 //! so a field added to the job or to the model is in the key by
 //! derivation. Two runs with equal keys integrate the same steps on any
-//! thread, so a reused outcome is the same bits as a fresh one.
+//! thread, so a reused outcome is the same bits as a fresh one. The map
+//! holds each key as its difference from a reference key ([`keys`]), and
+//! the steps of an entry that waits long packed ([`PACK_BEYOND`]): both
+//! read back exactly.
+
+mod keys;
 
 use super::split::{AxisJob, AxisOutcome};
 use super::SimulationError;
+use crate::metrics::AxisRecord;
 use crate::params::Params;
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -24,17 +30,19 @@ thread_local! {
     /// place, so a look-up allocates nothing once the buffer has grown to a
     /// key's size; only a miss copies it into the map.
     static KEY: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
+    /// Each worker's buffer for that key's code ([`keys`]), the map's key.
+    static CODE: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
 }
 
 /// Default byte budget of a sweep's [`AxisCache`]: 2 MiB, about 80 axis
 /// runs of 500 steps (48 bytes a step, [`AxisSteps`](crate::metrics::AxisSteps))
 /// or 550 of 50. On the 3^8 grid, planned, on one thread, it holds every
 /// axis run until its last use, so it integrates the 486 distinct ones:
-/// in run order at most 1.6 MB in 270 entries (the 243 B axes, which come
+/// in run order at most 1.5 MB in 270 entries (the 243 B axes, which come
 /// back every 729 runs, and the 27 A axes of the current P1 x P2 block;
-/// 1 MiB integrates 1,232, 768 KiB 1,881), in a sweep's order (one A axis
-/// at a time, `pneuma_doe::order`) at most 0.67 MB in 243 (1 MiB still
-/// integrates 486; `examples/reuse_budget.rs`).
+/// 512 KiB integrates 2,911), in a sweep's order (one A axis at a time,
+/// `pneuma_doe::order`) at most 0.40 MB in 243, the B axes packed (512 KiB
+/// still integrates 486; `examples/reuse_budget.rs`).
 pub const DEFAULT_REUSE_BUDGET: u64 = 2 << 20;
 
 /// Bytes an entry costs besides its kept steps: key, summary, counters,
@@ -64,6 +72,17 @@ struct Entries {
 /// A look-up position that never comes.
 const NEVER: u32 = u32::MAX;
 
+/// An entry whose next look-up is more than this many look-ups away, or
+/// that would not fit in the budget as it is, is kept with its steps
+/// packed ([`AxisSteps::packed`](crate::metrics::AxisSteps::packed): ~0.6
+/// of the bytes, read back at each hit for a few more operations a step),
+/// and so is every entry of a cache without a plan. On the 3^8 grid
+/// in a sweep's order the 243 B axes, held from one 729-run block to the
+/// next (each looked up again ~500 look-ups later, in the job of another
+/// A axis), are packed, and the A axis of a job, looked up by each of
+/// its runs in turn (every second look-up), is not.
+const PACK_BEYOND: u32 = 256;
+
 /// The order of the look-ups a sweep will make, known before it starts:
 /// for each look-up (A then B of each simulation, in run order) the
 /// position of the next look-up of the same key, and for each key (by its
@@ -75,6 +94,8 @@ const NEVER: u32 = u32::MAX;
 struct Plan {
     next: Vec<u32>,
     coming: HashMap<u64, u32>,
+    /// The position of the latest look-up (of the workers together).
+    now: u32,
 }
 
 impl Plan {
@@ -96,23 +117,38 @@ impl Plan {
         }
         next.shrink_to_fit();
         coming.shrink_to_fit();
-        Plan { next, coming }
+        Plan {
+            next,
+            coming,
+            now: 0,
+        }
     }
 
-    /// Counts a look-up of `key`, and gives the position of its next one.
-    fn look_up(&mut self, key: &[u8]) -> u32 {
-        let Some(at) = self.coming.get_mut(&key_hash(key)) else {
+    /// Counts a look-up of the key of hash `h`, and gives the position of
+    /// its next one.
+    fn look_up(&mut self, h: u64) -> u32 {
+        let Some(at) = self.coming.get_mut(&h) else {
             return NEVER;
         };
+        self.now = *at;
         if let Some(&after) = self.next.get(*at as usize) {
             *at = after;
         }
         *at
     }
 
-    /// The position of the next look-up of `key` still to come.
-    fn next_use(&self, key: &[u8]) -> u32 {
-        self.coming.get(&key_hash(key)).copied().unwrap_or(NEVER)
+    /// The position of the next look-up still to come of the key of hash
+    /// `h` (None: a key not known).
+    fn next_use(&self, h: Option<u64>) -> u32 {
+        h.and_then(|h| self.coming.get(&h))
+            .copied()
+            .unwrap_or(NEVER)
+    }
+
+    /// Whether the next look-up of the key of hash `h` is far enough away
+    /// for its entry to be kept packed (see [`PACK_BEYOND`]).
+    fn waits_long(&self, h: Option<u64>) -> bool {
+        self.next_use(h).saturating_sub(self.now) > PACK_BEYOND
     }
 }
 
@@ -176,6 +212,8 @@ fn make_room(e: &mut Entries, bytes: usize, next: u32, budget: usize) -> bool {
 /// - [`new`](Self::new): the least recently used entry goes.
 pub struct AxisCache {
     entries: Mutex<Entries>,
+    /// The references the map's keys are coded by.
+    keys: keys::KeyCoder,
     budget: usize,
     hits: AtomicU64,
     misses: AtomicU64,
@@ -185,7 +223,8 @@ pub struct AxisCache {
 pub(super) enum Lookup {
     /// The stored outcome (a hit).
     Found(Arc<AxisOutcome>),
-    /// Not stored: the job's key, to [`AxisCache::store`] its outcome under.
+    /// Not stored: the job's key (its code), to [`AxisCache::store`] its
+    /// outcome under.
     Missing(Vec<u8>),
     /// The job could not be serialised: it is never cached.
     Unkeyed,
@@ -212,6 +251,7 @@ impl AxisCache {
                 bytes: 0,
                 plan,
             }),
+            keys: keys::KeyCoder::default(),
             budget: usize::try_from(budget).unwrap_or(usize::MAX),
             hits: AtomicU64::new(0),
             misses: AtomicU64::new(0),
@@ -241,43 +281,69 @@ impl AxisCache {
     /// allocates nothing); a hit is counted here, a miss by
     /// [`store`](Self::store).
     pub(super) fn find(&self, job: &AxisJob) -> Lookup {
-        KEY.with_borrow_mut(|key| {
-            key.clear();
-            if bincode::serialize_into(&mut *key, job).is_err() {
+        KEY.with_borrow_mut(|raw| {
+            raw.clear();
+            if bincode::serialize_into(&mut *raw, job).is_err() {
                 return Lookup::Unkeyed;
             }
-            let mut e = self.lock();
-            let next = e.plan.as_mut().map(|p| p.look_up(key));
-            let Some(found) = e.map.get_mut(key.as_slice()) else {
-                return Lookup::Missing(key.clone());
-            };
-            self.hits.fetch_add(1, Ordering::Relaxed);
-            let outcome = Arc::clone(&found.outcome);
-            match next {
-                // Its last use: the entry goes now.
-                Some(NEVER) => {
-                    if let Some((k, old)) = e.map.pop_entry(key.as_slice()) {
-                        e.bytes -= entry_bytes(&k, &old.outcome);
-                    }
-                }
-                Some(next) => found.next = next,
-                None => {}
-            }
-            Lookup::Found(outcome)
+            let h = key_hash(raw);
+            CODE.with_borrow_mut(|key| {
+                self.keys.code(raw, key);
+                self.find_coded(key, h)
+            })
         })
+    }
+
+    /// [`find`](Self::find) of the key coded `key`, of hash `h`.
+    fn find_coded(&self, key: &[u8], h: u64) -> Lookup {
+        let mut e = self.lock();
+        let next = e.plan.as_mut().map(|p| p.look_up(h));
+        let Some(found) = e.map.get_mut(key) else {
+            return Lookup::Missing(key.to_vec());
+        };
+        self.hits.fetch_add(1, Ordering::Relaxed);
+        let outcome = Arc::clone(&found.outcome);
+        match next {
+            // Its last use: the entry goes now.
+            Some(NEVER) => {
+                if let Some((k, old)) = e.map.pop_entry(key) {
+                    e.bytes -= entry_bytes(&k, &old.outcome);
+                }
+            }
+            Some(next) => found.next = next,
+            None => {}
+        }
+        Lookup::Found(outcome)
     }
 
     /// Keeps `outcome`, integrated after [`find`](Self::find) missed `key`,
     /// evicting entries beyond the budget (see [`AxisCache`]).
     pub(super) fn store(&self, key: Vec<u8>, outcome: &Arc<AxisOutcome>) {
         self.misses.fetch_add(1, Ordering::Relaxed);
+        let h = self.keys.decode(&key).map(|raw| key_hash(&raw));
+        let pack = {
+            let e = self.lock();
+            let short = e.bytes + entry_bytes(&key, outcome) > self.budget;
+            short || e.plan.as_ref().is_none_or(|p| p.waits_long(h))
+        };
+        let outcome = &match &outcome.record.positions {
+            // Packed outside the lock; the caller keeps the plain steps.
+            Some(steps) if pack => Arc::new(AxisOutcome {
+                record: AxisRecord {
+                    positions: Some(steps.packed()),
+                    ..outcome.record
+                },
+                stats: outcome.stats,
+            }),
+            _ => Arc::clone(outcome),
+        };
         let bytes = entry_bytes(&key, outcome);
         if bytes > self.budget {
             return;
         }
         let mut e = self.lock();
         let e = &mut *e;
-        let next = e.plan.as_ref().map_or(NEVER, |p| p.next_use(&key));
+        let next = e.plan.as_ref().map_or(NEVER, |p| p.next_use(h));
         if e.plan.is_some() && !make_room(e, bytes, next, self.budget) {
             return;
         }
