@@ -34,10 +34,10 @@ mod simd;
 mod simd_more;
 mod step_end;
 use block::{BlockLayout, BlockLu, LayoutCache};
-use step_end::{dense_coefficients, error_norms, PredictiveLanes};
 pub(crate) use real::{blend_fields, branch, rare};
 pub use real::{gather, gather_mask, Blend, LaneMask, Lanes, Mask, Real};
 pub use simd::Simd;
+use step_end::{dense_coefficients, error_norms, PredictiveLanes};
 
 use super::control::StepController;
 use super::dense::{DenseStep, DENSE_TERMS};
