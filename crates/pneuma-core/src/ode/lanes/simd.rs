@@ -275,10 +275,49 @@ impl<const L: usize> Simd<L> {
     }
 }
 
+/// The sum of `$check(s)` over every width this CPU runs, for the tests:
+/// `$check` is a function generic over the lane count that returns how
+/// many lane results it checked; it runs on 2 lanes (SSE2), 3 (the
+/// portable loop), and 4 and 8 where the CPU has AVX2 and AVX-512.
+#[cfg(test)]
+macro_rules! checked_on_every_width {
+    ($check:ident) => {{
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx512f")]
+        unsafe fn check8() -> usize {
+            $check($crate::ode::Simd::<8>::new())
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        unsafe fn check4() -> usize {
+            $check($crate::ode::Simd::<4>::new())
+        }
+
+        // SAFETY: SSE2 (2 lanes) and the loop width need nothing.
+        #[allow(unused_mut)]
+        let mut n = $check(unsafe { $crate::ode::Simd::<2>::new() })
+            + $check(unsafe { $crate::ode::Simd::<3>::new() });
+        #[cfg(target_arch = "x86_64")]
+        {
+            if $crate::ode::Isa::Avx512.available() {
+                // SAFETY: checked just above.
+                n += unsafe { check8() };
+            }
+            if $crate::ode::Isa::Avx2.available() {
+                // SAFETY: checked just above.
+                n += unsafe { check4() };
+            }
+        }
+        n
+    }};
+}
+#[cfg(test)]
+pub(super) use checked_on_every_width;
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ode::Isa;
 
     /// Values that tell the operations apart: signed zeros, infinities,
     /// NaN, subnormals, ordinary numbers.
@@ -367,33 +406,9 @@ mod tests {
         checked
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    unsafe fn check8() -> usize {
-        check(Simd::<8>::new())
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn check4() -> usize {
-        check(Simd::<4>::new())
-    }
-
     #[test]
     fn every_width_gives_each_lane_the_f64_operation() {
-        // SAFETY: SSE2 (2 lanes) and the loop widths need nothing.
-        let mut n = check(unsafe { Simd::<2>::new() }) + check(unsafe { Simd::<3>::new() });
-        #[cfg(target_arch = "x86_64")]
-        {
-            if Isa::Avx512.available() {
-                // SAFETY: checked just above.
-                n += unsafe { check8() };
-            }
-            if Isa::Avx2.available() {
-                // SAFETY: checked just above.
-                n += unsafe { check4() };
-            }
-        }
+        let n = checked_on_every_width!(check);
         assert!(n >= 20 * 36 * 5, "{n} lane results checked");
     }
 }

@@ -30,7 +30,7 @@ impl<const L: usize> Simd<L> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ode::Isa;
+    use crate::ode::lanes::simd::checked_on_every_width;
 
     const V: [f64; 11] = [
         0.0,
@@ -70,33 +70,9 @@ mod tests {
         n
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    unsafe fn check8() -> usize {
-        check(Simd::<8>::new())
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn check4() -> usize {
-        check(Simd::<4>::new())
-    }
-
     #[test]
     fn every_width_gives_each_lane_the_f64_operation() {
-        // SAFETY: SSE2 (2 lanes) and the loop width need nothing.
-        let mut n = check(unsafe { Simd::<2>::new() }) + check(unsafe { Simd::<3>::new() });
-        #[cfg(target_arch = "x86_64")]
-        {
-            if Isa::Avx512.available() {
-                // SAFETY: checked just above.
-                n += unsafe { check8() };
-            }
-            if Isa::Avx2.available() {
-                // SAFETY: checked just above.
-                n += unsafe { check4() };
-            }
-        }
+        let n = checked_on_every_width!(check);
         assert!(n >= 22 * 5, "{n} lane results checked");
     }
 }

@@ -142,9 +142,10 @@ pub(super) fn dense_coefficients<const N: usize, const K: usize, const L: usize>
 mod tests {
     use super::*;
     use crate::ode::control::{error_norm, ControllerKind, StepController};
+    use crate::ode::lanes::simd::checked_on_every_width;
     use crate::ode::rosenbrock::dense_output_into;
     use crate::ode::tableau::{RODAS4, RODAS5P};
-    use crate::ode::{DenseStep, Isa};
+    use crate::ode::DenseStep;
     use nalgebra::SVector;
 
     /// A reproducible stream of numbers in [0, 1).
@@ -282,33 +283,9 @@ mod tests {
             + dense(s, &mut n, &RODAS5P)
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    unsafe fn check8() -> usize {
-        check(Simd::<8>::new())
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn check4() -> usize {
-        check(Simd::<4>::new())
-    }
-
     #[test]
     fn every_width_ends_each_lane_as_the_scalar_step() {
-        // SAFETY: SSE2 (2 lanes) and the loop width need nothing.
-        let mut n = check(unsafe { Simd::<2>::new() }) + check(unsafe { Simd::<3>::new() });
-        #[cfg(target_arch = "x86_64")]
-        {
-            if Isa::Avx512.available() {
-                // SAFETY: checked just above.
-                n += unsafe { check8() };
-            }
-            if Isa::Avx2.available() {
-                // SAFETY: checked just above.
-                n += unsafe { check4() };
-            }
-        }
+        let n = checked_on_every_width!(check);
         assert!(n > 5 * 2000, "{n} lane results checked");
     }
 }
