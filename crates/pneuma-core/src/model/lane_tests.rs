@@ -4,27 +4,10 @@
 
 use super::axis::{AxisModel, AxisState};
 use super::axis_system::{AxisSystem, AXIS_LAG, AXIS_STATIC};
+use super::tests::SplitMix;
 use crate::ode::{Isa, LaneCache, Lanes, OdeSystem, Simd};
 use crate::params::{Cylinder, EndStops, Gas};
 use nalgebra::SVector;
-
-/// A small deterministic generator (SplitMix64).
-struct SplitMix(u64);
-impl SplitMix {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-    fn pick<T: Copy>(&mut self, xs: &[T]) -> T {
-        xs[((self.uniform() * xs.len() as f64) as usize).min(xs.len() - 1)]
-    }
-}
 
 /// Four axes that differ in every option the rates branch on: Stribeck
 /// exponents 1, 1.5, 2 and 2.7 (powf), a dead band, a saturating gain, a

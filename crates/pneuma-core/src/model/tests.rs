@@ -4,18 +4,22 @@
 use super::*;
 use crate::params::{Params, Profile};
 
-/// A small deterministic generator (SplitMix64) so the test needs no crate.
-struct SplitMix(u64);
+/// A small deterministic generator (SplitMix64) so the tests need no
+/// crate (also the lane tests').
+pub(super) struct SplitMix(pub(super) u64);
 impl SplitMix {
-    fn uniform(&mut self) -> f64 {
+    pub(super) fn uniform(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
     }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+    pub(super) fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.uniform()
+    }
+    pub(super) fn pick<T: Copy>(&mut self, xs: &[T]) -> T {
+        xs[((self.uniform() * xs.len() as f64) as usize).min(xs.len() - 1)]
     }
 }
 
